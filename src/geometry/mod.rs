@@ -1,0 +1,32 @@
+//! Geometry: what the vertex stage consumes. The camera, the ocean grid with its stage-1
+//! heights and culling blocks, and the cloud spheres; all built from a [`Scene`](crate::Scene).
+
+pub mod blocks;
+pub mod camera;
+pub mod clouds;
+pub mod ocean;
+mod rng;
+
+pub use blocks::BlockMask;
+pub use camera::Camera;
+pub use clouds::{layout, Cloud, CloudMesh, Sphere, UvSphere};
+pub use ocean::{displacement_bounds, grid_coord, OceanGrid, Stage1};
+pub use rng::Rng;
+
+impl crate::pipeline::Indices for OceanGrid {
+    fn triangle_count(&self) -> usize {
+        OceanGrid::triangle_count(self)
+    }
+    fn triangle(&self, t: usize) -> [u32; 3] {
+        OceanGrid::triangle(self, t)
+    }
+}
+
+impl crate::pipeline::Indices for CloudMesh {
+    fn triangle_count(&self) -> usize {
+        CloudMesh::triangle_count(self)
+    }
+    fn triangle(&self, t: usize) -> [u32; 3] {
+        CloudMesh::triangle(self, t)
+    }
+}

@@ -1,0 +1,182 @@
+//! The ocean grid and its stage-1 displacement (ofApp::gerstnerWave, run once on the CPU).
+//!
+//! Vertex `(x, z)`, both in `0..n`, has index `z*n + x` and rest position
+//! `((x - n/2) * l/n, 0, (z - n/2) * l/n)`. Cell `(x, z)` holds two triangles
+//! `(i, i+1, i+n)` and `(i+1, i+n+1, i+n)`. Indices are implicit: [`OceanGrid::triangle`]
+//! computes them, so no 25-million-entry buffer exists.
+
+use crate::math::sin_cos_small;
+use crate::noise::{of_noise1, of_noise2, of_noise3};
+use crate::scene::Scene;
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+const TAU: f32 = std::f32::consts::TAU;
+
+/// Rest coordinate of column (or row) `i` of an `n`-vertex grid of side `l`:
+/// `(i - n/2) * l/n` (integer `n/2`, as the C++).
+#[inline]
+pub fn grid_coord(n: u32, l: f32, i: u32) -> f32 {
+    (i as f32 - (n / 2) as f32) * l / n as f32
+}
+
+/// The grid with its stage-1 heights.
+#[derive(Clone, Debug)]
+pub struct OceanGrid {
+    pub n: u32,
+    pub l: f32,
+    /// Stage-1 height of each vertex, row-major (`z*n + x`).
+    pub heights: Vec<f32>,
+}
+
+impl OceanGrid {
+    /// Number of vertices (`n^2`).
+    pub fn vertex_count(&self) -> usize {
+        self.n as usize * self.n as usize
+    }
+
+    /// Number of triangles (`2 (n-1)^2`).
+    pub fn triangle_count(&self) -> usize {
+        let c = self.n as usize - 1;
+        2 * c * c
+    }
+
+    /// Rest-grid x (or z) coordinate of column (or row) `i`.
+    #[inline]
+    pub fn coord(&self, i: u32) -> f32 {
+        grid_coord(self.n, self.l, i)
+    }
+
+    /// Stage-1 position of vertex `(x, z)`.
+    #[inline]
+    pub fn position(&self, x: u32, z: u32) -> Vec3 {
+        Vec3::new(
+            self.coord(x),
+            self.heights[(z * self.n + x) as usize],
+            self.coord(z),
+        )
+    }
+
+    /// The rest grid's extent in x and z: `[min, max]` of both axes.
+    pub fn extent(&self) -> (f32, f32) {
+        (self.coord(0), self.coord(self.n - 1))
+    }
+
+    /// Triangle `t` (cell-major: two per cell, cells row by row) as vertex indices.
+    #[inline]
+    pub fn triangle(&self, t: usize) -> [u32; 3] {
+        let cells = self.n as usize - 1;
+        let cell = t / 2;
+        let (cx, cz) = ((cell % cells) as u32, (cell / cells) as u32);
+        let i = cz * self.n + cx;
+        let n = self.n;
+        if t.is_multiple_of(2) {
+            [i, i + 1, i + n]
+        } else {
+            [i + 1, i + n + 1, i + n]
+        }
+    }
+
+    /// Builds the grid and applies stage 1 at time `t0` to every vertex.
+    pub fn build(scene: &Scene) -> Self {
+        Self::build_where(scene, |_, _| true)
+    }
+
+    /// Builds the grid, applying stage 1 only to vertices `(x, z)` that `needed` accepts
+    /// (the others keep height 0 and must not be drawn: culling decided they cannot be seen).
+    pub fn build_where(scene: &Scene, needed: impl Fn(u32, u32) -> bool + Sync) -> Self {
+        let n = scene.ocean.n;
+        let l = scene.ocean.l;
+        let mut grid = OceanGrid {
+            n,
+            l,
+            heights: vec![0.0; n as usize * n as usize],
+        };
+        let stage1 = Stage1::new(scene);
+        let coords: Vec<f32> = (0..n).map(|i| grid.coord(i)).collect();
+        grid.heights
+            .par_chunks_mut(n as usize)
+            .enumerate()
+            .for_each(|(z, row)| {
+                let pz = coords[z];
+                for (x, (h, &px)) in row.iter_mut().zip(&coords).enumerate() {
+                    if needed(x as u32, z as u32) {
+                        *h = stage1.height(px, pz);
+                    }
+                }
+            });
+        grid
+    }
+}
+
+/// Stage 1 of SCENE.md ("Displacement, stage 1"), with the per-wave constants hoisted.
+pub struct Stage1 {
+    t: f32,
+    chop: f32,
+    height_mod: [f32; 2],
+    /// Per wave: amplitude, wavelength, speed, direction, phase = ofNoise(0.1 j) * 2pi.
+    waves: Vec<(f32, f32, f32, Vec2, f32)>,
+}
+
+impl Stage1 {
+    pub fn new(scene: &Scene) -> Self {
+        let w = &scene.waves;
+        let waves = (0..w.amplitude.len())
+            .map(|j| {
+                (
+                    w.amplitude[j],
+                    w.wavelength[j],
+                    w.speed[j],
+                    Vec2::from(w.direction[j]),
+                    of_noise1(0.1 * j as f32) * TAU,
+                )
+            })
+            .collect();
+        Stage1 {
+            t: scene.ocean.t0,
+            chop: scene.ocean.chop,
+            height_mod: scene.ocean.height_mod,
+            waves,
+        }
+    }
+
+    /// Stage-1 height at rest position `(x, z)`.
+    pub fn height(&self, x: f32, z: f32) -> f32 {
+        let t = self.t;
+        // ofNoise(0.01x, 0.01z) drives both the wavelength and the amplitude jitter.
+        let n1 = of_noise2(0.01 * x, 0.01 * z);
+        let angle = of_noise2(0.02 * x, 0.02 * z) * 0.2;
+        let (sa, ca) = sin_cos_small(angle);
+        let mut y = 0.0;
+        for &(a, lambda, c, d, phase) in &self.waves {
+            let lambda = lambda * (0.9 + 0.6 * n1);
+            let k = TAU / lambda;
+            let dir = Vec2::new(d.x * ca - d.y * sa, d.x * sa + d.y * ca);
+            let a = a * (0.8 + 0.4 * n1);
+            y += a * (k * dir.dot(Vec2::new(x, z)) - c * t + phase).sin();
+        }
+        if self.chop != 0.0 {
+            let amp = 1.0 + 2.0 * of_noise3(0.1 * x, 0.1 * z, 0.5 * t);
+            let lambda_c = 10.0 + 5.0 * of_noise2(0.05 * x, 0.05 * z);
+            y += self.chop * amp * (TAU / lambda_c * (x + z) - 10.0 * t).sin();
+        }
+        y * (self.height_mod[0] + self.height_mod[1] * of_noise2(0.005 * x, 0.005 * z))
+    }
+}
+
+/// Conservative bounds of the total displacement (both stages), for culling.
+///
+/// Vertical: stage 1 `(sum a * 1.2 + 3 chop) * max height_mod` plus stage 2
+/// `sum a * 1.1 + 0.7 chop`; horizontal: stage 2's `sum steep/(5k) <= 0.25 * 1.15 lambda / (5*2pi)`
+/// per axis. ofNoise can leave `[0, 1]` slightly, so 10 % is added.
+pub fn displacement_bounds(scene: &Scene) -> (f32, f32) {
+    let w = &scene.waves;
+    let a: f32 = w.amplitude.iter().sum();
+    let lam: f32 = w.wavelength.iter().sum();
+    let hm = &scene.ocean.height_mod;
+    let hm_max = hm[0].abs() + hm[1].abs();
+    let chop = scene.ocean.chop;
+    let vertical = (a * 1.2 + 3.0 * chop) * hm_max + a * 1.1 + 0.7 * chop;
+    let horizontal = 0.25 * 1.15 * lam / (5.0 * TAU);
+    (vertical * 1.1 + 1.0, horizontal * 1.1 + 1.0)
+}

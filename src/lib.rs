@@ -1,0 +1,50 @@
+//! # stormsea
+//!
+//! A pure-CPU software rasterizer that renders the stormy sea of the openFrameworks
+//! "Stormy Seas" project (a Gerstner-wave ocean, foam, fog, storm clouds) without a GPU,
+//! reimplementing its GPU path (`shared/SCENE.md`).
+//!
+//! Data flows one way:
+//!
+//! ```text
+//! scene (TOML, presets) ──> geometry (ocean grid + stage 1, clouds, camera, culling blocks)
+//!   ──> vertex stage (shaders::ocean_vertex, shaders::cloud) ──> clip/setup + binning
+//!   ──> rasterization (visibility buffer per tile) ──> fragment shading (shaders::*)
+//!   ──> resolve (RGB8) ──> output (PNG, wireframe)
+//! ```
+//!
+//! ```no_run
+//! let scene = stormsea::Preset::Storm.scene();
+//! let frame = stormsea::render(&scene, stormsea::View::Shaded).unwrap();
+//! stormsea::output::write_png("storm.png".as_ref(), &frame.image).unwrap();
+//! ```
+
+pub mod error;
+pub mod geometry;
+pub mod math;
+pub mod noise;
+pub mod output;
+pub mod pipeline;
+pub mod render;
+pub mod scene;
+pub mod shaders;
+
+pub use error::Error;
+pub use render::{render, with_threads, FrameStats, Rendered, View};
+pub use scene::{Preset, Scene};
+
+/// An 8-bit RGB image, row-major, top row first.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub data: Vec<u8>,
+}
+
+impl Image {
+    /// RGB of pixel `(x, y)`.
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+        let i = (y as usize * self.width as usize + x as usize) * 3;
+        [self.data[i], self.data[i + 1], self.data[i + 2]]
+    }
+}

@@ -1,0 +1,157 @@
+//! The `stormsea` command line: parses arguments, calls the library, prints errors.
+//! Exit status: 0 on success, 2 for bad input (arguments, scene values), 1 for I/O failures.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use stormsea::{Error, Preset, Scene, View};
+
+#[derive(Parser)]
+#[command(name = "stormsea", version, about = "Render a stormy sea on the CPU")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a still to PNG.
+    Render(RenderArgs),
+    /// Print a preset as a complete, commented scene file.
+    Scene {
+        /// Which preset.
+        #[arg(long, value_enum, default_value = "storm")]
+        preset: Preset,
+    },
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Output PNG path (written atomically).
+    #[arg(short, long, default_value = "storm.png")]
+    output: PathBuf,
+    /// Embedded preset to start from.
+    #[arg(long, value_enum, conflicts_with = "scene")]
+    preset: Option<Preset>,
+    /// Scene file (TOML); missing keys come from its `base` preset.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Override a scene value, e.g. `--set ocean.n=512` (repeatable, applied in order).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Frame width (overrides frame.width).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Frame height (overrides frame.height).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Shader time t in seconds (overrides time).
+    #[arg(long)]
+    time: Option<f32>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// What to draw.
+    #[arg(long, value_enum, default_value = "shaded")]
+    view: View,
+    /// Print per-stage times and counters.
+    #[arg(long)]
+    stats: bool,
+}
+
+fn load_scene(a: &RenderArgs) -> Result<Scene, Error> {
+    let mut sets = a.sets.clone();
+    if let Some(w) = a.width {
+        sets.push(format!("frame.width={w}"));
+    }
+    if let Some(h) = a.height {
+        sets.push(format!("frame.height={h}"));
+    }
+    if let Some(t) = a.time {
+        sets.push(format!("time={t:?}"));
+    }
+    match (&a.scene, a.preset) {
+        (Some(path), _) => {
+            let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+                path: path.clone(),
+                source,
+            })?;
+            Scene::from_toml_with_overrides(&text, &sets).map_err(|e| match e {
+                Error::Scene(m) => Error::Scene(format!("{}: {m}", path.display())),
+                e => e,
+            })
+        }
+        (None, preset) => Scene::preset_with_overrides(preset.unwrap_or(Preset::Storm), &sets),
+    }
+}
+
+fn run_render(a: RenderArgs) -> Result<(), Error> {
+    let start = std::time::Instant::now();
+    let scene = load_scene(&a)?;
+    let frame = stormsea::with_threads(a.threads, || stormsea::render(&scene, a.view))??;
+    let t = std::time::Instant::now();
+    let png = stormsea::output::encode_png(&frame.image)?;
+    let encode = t.elapsed();
+    stormsea::output::write_atomic(&a.output, &png)?;
+    let s = &frame.stats;
+    if a.stats {
+        let total = start.elapsed();
+        eprintln!("stage          ms");
+        for (name, d) in &s.times.stages {
+            eprintln!("{name:<12} {:>7.1}", d.as_secs_f64() * 1e3);
+        }
+        eprintln!("{:<12} {:>7.1}", "encode", encode.as_secs_f64() * 1e3);
+        eprintln!("{:<12} {:>7.1}", "total", total.as_secs_f64() * 1e3);
+        let c = &s.counters;
+        eprintln!(
+            "vertices: {} shaded, {} culled\n\
+             triangles: {} in, {} culled, {} clipped, {} degenerate, {} cover no sample, {} set up\n\
+             binning: {} tile entries over {} tiles\n\
+             samples: {} fragments, {} failed depth, {} pixels shaded",
+            c.vertices_shaded,
+            c.vertices_culled,
+            c.triangles_in,
+            c.triangles_culled,
+            c.triangles_clipped,
+            c.triangles_degenerate,
+            c.triangles_no_sample,
+            c.triangles_set_up,
+            c.bin_entries,
+            c.tiles,
+            c.fragments,
+            c.depth_rejected,
+            c.pixels_shaded
+        );
+    }
+    eprintln!(
+        "stormsea: {}x{}, {} vertices, {} triangles, {:.2} s -> {}",
+        frame.image.width,
+        frame.image.height,
+        s.vertices,
+        s.triangles,
+        start.elapsed().as_secs_f64(),
+        a.output.display()
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => run_render(a),
+        Command::Scene { preset } => {
+            print!("{}", preset.toml());
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("stormsea: error: {e}");
+            match e {
+                Error::Io { .. } | Error::Encode(_) => ExitCode::from(1),
+                Error::Scene(_) | Error::Invalid(_) => ExitCode::from(2),
+            }
+        }
+    }
+}

@@ -1,0 +1,195 @@
+//! Hash value noise of the GLSL shaders: `smoothNoise` (ocean.vert) and `fbm` (ocean.frag).
+//!
+//! Both blend a hash of the four integer lattice corners of `floor(p)` with weights
+//! `f*f*(3-2f)`. The hash is either the shaders' `fract(sin(dot(p, k)) * 43758.5453)` ([`HashMode::Sin`],
+//! whose value at large arguments depends on how a platform evaluates `sin`) or an integer
+//! mixer that gives the same bits on every platform ([`HashMode::Integer`]).
+//!
+//! Because the hash only ever sees whole-number corners, [`Lattice`] can tabulate it once per
+//! frame over the range a call site can reach; a table lookup returns exactly the value the
+//! direct formula gives (the `table_matches_direct` test holds it to bit equality).
+
+use crate::math::floor;
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// Which corner hash the value noise uses (scene key `noise.hash`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HashMode {
+    /// The GLSL formula `fract(sin(dot(p, k)) * m)`, evaluated in `f32` on this CPU.
+    Sin,
+    /// A 32-bit integer mixer of the corner coordinates: identical on every platform.
+    Integer,
+}
+
+/// The two hashes of the GPU path: `k` and `m` of `fract(sin(dot(p, k)) * m)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HashKey {
+    pub k: Vec2,
+    pub m: f32,
+    /// Distinguishes the two shaders' hashes in integer mode.
+    pub salt: u32,
+}
+
+/// ocean.vert: `fract(sin(dot(p, vec2(12.9898, 78.233))) * 43758.5453)`.
+pub const VERTEX_HASH: HashKey = HashKey {
+    k: Vec2::new(12.9898, 78.233),
+    m: 43758.547,
+    salt: 0x68e3_1da4,
+};
+
+/// ocean.frag: `fract(sin(dot(p, vec2(127.1, 311.7))) * 43758.5453123)`.
+pub const FRAGMENT_HASH: HashKey = HashKey {
+    k: Vec2::new(127.1, 311.7),
+    m: 43758.547,
+    salt: 0xb529_7a4d,
+};
+
+/// GLSL `fract`: `x - floor(x)`.
+#[inline(always)]
+pub fn fract(x: f32) -> f32 {
+    x - floor(x)
+}
+
+#[inline(always)]
+fn floor2(p: Vec2) -> Vec2 {
+    Vec2::new(floor(p.x), floor(p.y))
+}
+
+/// Hash of the integer corner `(ix, iy)` in `[0, 1)`.
+#[inline]
+pub fn corner_hash(mode: HashMode, key: HashKey, ix: i32, iy: i32) -> f32 {
+    match mode {
+        HashMode::Sin => {
+            let d = ix as f32 * key.k.x + iy as f32 * key.k.y;
+            fract(d.sin() * key.m)
+        }
+        HashMode::Integer => {
+            // lowbias32 (Chris Wellons' hash-prospector), applied to a mix of both axes.
+            let mut h = (ix as u32)
+                .wrapping_mul(0x8da6_b343)
+                .wrapping_add((iy as u32).wrapping_mul(0xd816_3841))
+                ^ key.salt;
+            h ^= h >> 16;
+            h = h.wrapping_mul(0x7feb_352d);
+            h ^= h >> 15;
+            h = h.wrapping_mul(0x846c_a68b);
+            h ^= h >> 16;
+            (h >> 8) as f32 * (1.0 / 16_777_216.0)
+        }
+    }
+}
+
+#[inline(always)]
+fn blend(a: f32, b: f32, c: f32, d: f32, f: Vec2) -> f32 {
+    let u = f * f * (Vec2::splat(3.0) - 2.0 * f);
+    let ab = a + (b - a) * u.x;
+    let cd = c + (d - c) * u.x;
+    ab + (cd - ab) * u.y
+}
+
+/// Value noise at `p` from the hash directly (no table): GLSL `noise(p)` / `smoothNoise(p)`.
+pub fn value_noise(mode: HashMode, key: HashKey, p: Vec2) -> f32 {
+    let i = floor2(p);
+    let f = p - i;
+    let (ix, iy) = (i.x as i32, i.y as i32);
+    blend(
+        corner_hash(mode, key, ix, iy),
+        corner_hash(mode, key, ix + 1, iy),
+        corner_hash(mode, key, ix, iy + 1),
+        corner_hash(mode, key, ix + 1, iy + 1),
+        f,
+    )
+}
+
+/// ocean.frag `fbm(p)`: 4 octaves, amplitude 0.5 halving, frequency doubling.
+pub fn fbm(mode: HashMode, key: HashKey, mut p: Vec2) -> f32 {
+    let mut sum = 0.0;
+    let mut amp = 0.5;
+    for _ in 0..4 {
+        sum += amp * value_noise(mode, key, p);
+        p *= 2.0;
+        amp *= 0.5;
+    }
+    sum
+}
+
+/// The corner hash tabulated over a rectangle of lattice points.
+///
+/// Points outside the rectangle fall back to the direct hash, so a lookup is always right;
+/// the table only makes it cheap.
+#[derive(Clone, Debug)]
+pub struct Lattice {
+    mode: HashMode,
+    key: HashKey,
+    x0: i32,
+    y0: i32,
+    w: i32,
+    h: i32,
+    values: Vec<f32>,
+}
+
+/// Tables larger than this many corners are not built (lookups then hash directly).
+const MAX_TABLE: i64 = 1 << 22;
+
+impl Lattice {
+    /// A table covering every corner that `value_noise` can touch for `p` in `[lo, hi]`.
+    pub fn covering(mode: HashMode, key: HashKey, lo: Vec2, hi: Vec2) -> Self {
+        let finite = lo.is_finite() && hi.is_finite();
+        let (x0, y0) = (lo.x.floor() as i32, lo.y.floor() as i32);
+        let (x1, y1) = (hi.x.floor() as i32 + 1, hi.y.floor() as i32 + 1);
+        let (w, h) = ((x1 - x0 + 1).max(0), (y1 - y0 + 1).max(0));
+        if !finite || w as i64 * h as i64 > MAX_TABLE {
+            return Self {
+                mode,
+                key,
+                x0: 0,
+                y0: 0,
+                w: 0,
+                h: 0,
+                values: Vec::new(),
+            };
+        }
+        let mut values = Vec::with_capacity((w * h) as usize);
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
+                values.push(corner_hash(mode, key, x, y));
+            }
+        }
+        Self {
+            mode,
+            key,
+            x0,
+            y0,
+            w,
+            h,
+            values,
+        }
+    }
+
+    #[inline(always)]
+    fn corner(&self, ix: i32, iy: i32) -> f32 {
+        let (dx, dy) = (ix.wrapping_sub(self.x0), iy.wrapping_sub(self.y0));
+        if (dx as u32) < self.w as u32 && (dy as u32) < self.h as u32 {
+            self.values[(dy * self.w + dx) as usize]
+        } else {
+            corner_hash(self.mode, self.key, ix, iy)
+        }
+    }
+
+    /// Value noise at `p`, bit-identical to [`value_noise`] with the same mode and key.
+    #[inline]
+    pub fn noise(&self, p: Vec2) -> f32 {
+        let i = floor2(p);
+        let f = p - i;
+        let (ix, iy) = (i.x as i32, i.y as i32);
+        blend(
+            self.corner(ix, iy),
+            self.corner(ix + 1, iy),
+            self.corner(ix, iy + 1),
+            self.corner(ix + 1, iy + 1),
+            f,
+        )
+    }
+}

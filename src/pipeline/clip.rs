@@ -1,0 +1,103 @@
+//! Clipping in homogeneous clip space (OpenGL conventions, `-w <= x, y, z <= w`).
+//!
+//! Triangles wholly outside one frustum plane are culled. Triangles that cross the near or
+//! far plane, or leave the guard band (`|x|, |y| <= GUARD * w`, which keeps snapped screen
+//! coordinates inside the fixed-point range of setup), are clipped with Sutherland-Hodgman
+//! against those planes; the polygon is fanned back into triangles. Varyings are interpolated
+//! linearly in clip space, which is perspective-correct.
+
+use super::vertex::MAX_VARYINGS;
+use glam::Vec4;
+
+/// Guard band half-width in NDC units.
+pub const GUARD: f32 = 8.0;
+
+/// A vertex produced by clipping.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClipVertex {
+    pub pos: Vec4,
+    pub var: [f32; MAX_VARYINGS],
+}
+
+/// What clipping decided for one triangle.
+#[derive(Debug, PartialEq)]
+pub enum Clipped {
+    /// Wholly inside near, far and the guard band: use as is.
+    Inside,
+    /// Wholly outside one plane (or with a non-finite vertex).
+    Culled,
+    /// Crossing a plane: the fan of the clipped polygon (possibly empty).
+    Polygon(Vec<ClipVertex>),
+}
+
+/// Plane distances: >= 0 is inside. Near, far, then the guard band.
+#[inline]
+fn planes(p: Vec4) -> [f32; 6] {
+    let g = GUARD * p.w;
+    [p.z + p.w, p.w - p.z, g + p.x, g - p.x, g + p.y, g - p.y]
+}
+
+/// Classifies a triangle; `vars` are fetched only when it must be clipped.
+pub fn classify(pos: [Vec4; 3], vars: impl FnOnce() -> [[f32; MAX_VARYINGS]; 3]) -> Clipped {
+    if !pos.iter().all(|p| p.is_finite()) {
+        return Clipped::Culled;
+    }
+    // Trivial reject against the view frustum proper.
+    let out = |f: fn(Vec4) -> bool| pos.iter().all(|&p| f(p));
+    if out(|p| p.x < -p.w)
+        || out(|p| p.x > p.w)
+        || out(|p| p.y < -p.w)
+        || out(|p| p.y > p.w)
+        || out(|p| p.z < -p.w)
+        || out(|p| p.z > p.w)
+    {
+        return Clipped::Culled;
+    }
+    let d = pos.map(planes);
+    if d.iter().all(|d| d.iter().all(|&x| x >= 0.0)) && pos.iter().all(|p| p.w > 0.0) {
+        return Clipped::Inside;
+    }
+    let vars = vars();
+    let mut poly: Vec<ClipVertex> = (0..3)
+        .map(|i| ClipVertex {
+            pos: pos[i],
+            var: vars[i],
+        })
+        .collect();
+    for plane in 0..6 {
+        poly = clip_polygon(&poly, plane);
+        if poly.len() < 3 {
+            return Clipped::Polygon(Vec::new());
+        }
+    }
+    let mut fan = Vec::with_capacity((poly.len() - 2) * 3);
+    for i in 1..poly.len() - 1 {
+        fan.extend([poly[0], poly[i], poly[i + 1]]);
+    }
+    Clipped::Polygon(fan)
+}
+
+fn clip_polygon(poly: &[ClipVertex], plane: usize) -> Vec<ClipVertex> {
+    let mut out = Vec::with_capacity(poly.len() + 2);
+    for i in 0..poly.len() {
+        let a = poly[i];
+        let b = poly[(i + 1) % poly.len()];
+        let da = planes(a.pos)[plane];
+        let db = planes(b.pos)[plane];
+        if da >= 0.0 {
+            out.push(a);
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            let t = da / (da - db);
+            let mut var = [0.0; MAX_VARYINGS];
+            for (k, v) in var.iter_mut().enumerate() {
+                *v = a.var[k] + (b.var[k] - a.var[k]) * t;
+            }
+            out.push(ClipVertex {
+                pos: a.pos + (b.pos - a.pos) * t,
+                var,
+            });
+        }
+    }
+    out
+}

@@ -1,0 +1,156 @@
+//! What the pipeline consumes: draws (vertex buffer, index source, fragment shader) and the
+//! primitive references that later stages pass around.
+
+use super::clip::ClipVertex;
+use super::vertex::{VertexBuffer, MAX_VARYINGS};
+use glam::{Vec3, Vec4};
+
+/// An index source: triangle `t` as three vertex indices. Implicit sources (a grid, repeated
+/// sphere topology) compute indices instead of storing them.
+pub trait Indices: Sync {
+    fn triangle_count(&self) -> usize;
+    fn triangle(&self, t: usize) -> [u32; 3];
+}
+
+impl Indices for [[u32; 3]] {
+    fn triangle_count(&self) -> usize {
+        self.len()
+    }
+    fn triangle(&self, t: usize) -> [u32; 3] {
+        self[t]
+    }
+}
+
+impl Indices for Vec<[u32; 3]> {
+    fn triangle_count(&self) -> usize {
+        self.len()
+    }
+    fn triangle(&self, t: usize) -> [u32; 3] {
+        self[t]
+    }
+}
+
+/// One fragment handed to a shader: its pixel, interpolated varyings and their screen-space
+/// derivatives.
+///
+/// Derivatives are GLSL's fine `dFdx`/`dFdy` over the 2x2 quad that holds the pixel,
+/// evaluated from the triangle's own interpolation at the quad's other sample (as a GPU's
+/// helper invocations would), never across triangles: `ddx = v(x0 + 1, y) - v(x0, y)` with
+/// `x0 = x & !1`, and likewise in y.
+pub struct Fragment<'a> {
+    pub x: u32,
+    pub y: u32,
+    pub depth: f32,
+    pub var: &'a [f32],
+    pub ddx: &'a [f32],
+    pub ddy: &'a [f32],
+}
+
+/// A fragment shader: returns linear RGB (written to 8 bits as is, no gamma, like the GPU path).
+pub trait FragmentShader: Sync {
+    fn shade(&self, frag: &Fragment) -> Vec3;
+}
+
+/// One draw call.
+pub struct Draw<'a> {
+    pub vertices: &'a VertexBuffer,
+    pub indices: &'a dyn Indices,
+    pub shader: &'a dyn FragmentShader,
+}
+
+/// Reference to a primitive: global triangle number (draw bases added), or, with
+/// [`CLIPPED`] set, an index into the clipped-triangle store.
+pub type PrimRef = u32;
+/// Flag of a [`PrimRef`] that names a clipped triangle.
+pub const CLIPPED: PrimRef = 1 << 31;
+/// "No primitive" in the visibility buffer.
+pub const NONE: PrimRef = u32::MAX;
+
+/// A triangle made by clipping, with its own vertices.
+#[derive(Clone, Copy, Debug)]
+pub struct ClippedTri {
+    pub draw: u32,
+    pub v: [ClipVertex; 3],
+}
+
+/// Resolves primitive references to positions and varyings.
+pub struct Prims<'a> {
+    pub draws: &'a [Draw<'a>],
+    /// First global triangle number of each draw.
+    pub bases: Vec<usize>,
+    pub clipped: Vec<ClippedTri>,
+}
+
+impl<'a> Prims<'a> {
+    pub fn new(draws: &'a [Draw<'a>]) -> Self {
+        let mut bases = Vec::with_capacity(draws.len());
+        let mut acc = 0;
+        for d in draws {
+            bases.push(acc);
+            acc += d.indices.triangle_count();
+        }
+        Prims {
+            draws,
+            bases,
+            clipped: Vec::new(),
+        }
+    }
+
+    /// Draw number and local triangle of a global (unclipped) reference.
+    #[inline]
+    pub fn locate(&self, r: PrimRef) -> (usize, usize) {
+        let g = r as usize;
+        let d = self.bases.partition_point(|&b| b <= g) - 1;
+        (d, g - self.bases[d])
+    }
+
+    /// Draw number, clip positions and varyings of the three corners.
+    #[inline]
+    pub fn fetch(&self, r: PrimRef) -> (usize, [Vec4; 3], [&[f32]; 3]) {
+        if r & CLIPPED != 0 {
+            let c = &self.clipped[(r & !CLIPPED) as usize];
+            let stride = self.draws[c.draw as usize].vertices.stride;
+            (
+                c.draw as usize,
+                [c.v[0].pos, c.v[1].pos, c.v[2].pos],
+                [
+                    &c.v[0].var[..stride],
+                    &c.v[1].var[..stride],
+                    &c.v[2].var[..stride],
+                ],
+            )
+        } else {
+            let (d, t) = self.locate(r);
+            let draw = &self.draws[d];
+            let [a, b, c] = draw.indices.triangle(t).map(|i| i as usize);
+            let vb = draw.vertices;
+            (
+                d,
+                [vb.clip[a], vb.clip[b], vb.clip[c]],
+                [vb.varyings(a), vb.varyings(b), vb.varyings(c)],
+            )
+        }
+    }
+
+    /// Clip positions only (the rasterizer needs no varyings).
+    #[inline]
+    pub fn positions(&self, r: PrimRef) -> [Vec4; 3] {
+        if r & CLIPPED != 0 {
+            let c = &self.clipped[(r & !CLIPPED) as usize];
+            [c.v[0].pos, c.v[1].pos, c.v[2].pos]
+        } else {
+            let (d, t) = self.locate(r);
+            let draw = &self.draws[d];
+            draw.indices
+                .triangle(t)
+                .map(|i| draw.vertices.clip[i as usize])
+        }
+    }
+}
+
+/// Varyings of a vertex buffer entry, padded to [`MAX_VARYINGS`].
+pub fn padded(v: &[f32]) -> [f32; MAX_VARYINGS] {
+    let mut out = [0.0; MAX_VARYINGS];
+    out[..v.len()].copy_from_slice(v);
+    out
+}

@@ -1,0 +1,223 @@
+//! Triangle setup: viewport transform, snapping to fixed point, edge functions, fill rule.
+//!
+//! Screen space has its origin at the top-left corner, y down, pixel `(x, y)` sampled at its
+//! centre `(x + 0.5, y + 0.5)`. Vertices snap to 1/256 pixel (8 sub-pixel bits, as D3D11
+//! and most GPUs). Edge functions are evaluated exactly in `i64`. The fill rule is top-left:
+//! a sample on an edge belongs to the triangle only if that edge is a top edge (horizontal,
+//! interior below) or a left edge, so triangles that share an edge cover every sample on it
+//! exactly once.
+//!
+//! Window depth is `z_ndc * 0.5 + 0.5` (glDepthRange 0..1), interpolated linearly in screen
+//! space, as on the GPU.
+
+use glam::Vec4;
+
+/// Sub-pixel bits of snapped coordinates.
+pub const SUBPIXEL_BITS: u32 = 8;
+/// One pixel in fixed point.
+pub const ONE: i64 = 1 << SUBPIXEL_BITS;
+const HALF: i64 = ONE / 2;
+
+/// A set-up triangle, ready to rasterize and interpolate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setup {
+    /// Snapped screen positions, counter-clockwise in the y-down sense used here (area > 0).
+    pub x: [i64; 3],
+    pub y: [i64; 3],
+    /// Window depth at each vertex.
+    pub z: [f32; 3],
+    /// `1/w` at each vertex, for perspective-correct interpolation.
+    pub inv_w: [f32; 3],
+    /// Which input vertex each corner came from (setup may swap two to fix the orientation).
+    pub order: [usize; 3],
+    /// Twice the signed area in fixed point squared units (> 0).
+    pub area: i64,
+    /// Inclusive pixel bounds of the samples the triangle may cover, clamped to the target.
+    pub min_x: i32,
+    pub min_y: i32,
+    pub max_x: i32,
+    pub max_y: i32,
+}
+
+/// Edge `k` runs from corner `k+1` to corner `k+2`; its function is positive inside and is
+/// the barycentric weight of corner `k` (times `area`).
+#[derive(Clone, Copy, Debug)]
+pub struct Edge {
+    /// Value at the first sample of the bounding box (`min_x`, `min_y`), bias applied.
+    pub origin: i64,
+    /// Change per pixel step in x and in y.
+    pub step_x: i64,
+    pub step_y: i64,
+}
+
+/// Why setup produced no triangle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reject {
+    /// Zero area after snapping.
+    Degenerate,
+    /// Its bounding box holds no sample, or its only candidate sample is not covered.
+    NoSample,
+}
+
+/// Nearest fixed-point value of a screen coordinate (ties up), without a libm call.
+#[inline(always)]
+fn snap(v: f32) -> i64 {
+    let t = v as f64 * ONE as f64 + 0.5;
+    let i = t as i64;
+    if (i as f64) > t {
+        i - 1
+    } else {
+        i
+    }
+}
+
+/// Fixed-point screen x of the centre of pixel column `px`.
+#[inline(always)]
+pub fn sample_x(px: i32) -> i64 {
+    px as i64 * ONE + HALF
+}
+
+impl Setup {
+    /// Sets up a triangle whose clip positions all have `w > 0` and lie inside the guard band.
+    pub fn new(clip: [Vec4; 3], width: u32, height: u32) -> Result<Setup, Reject> {
+        let (w, h) = (width as f32, height as f32);
+        let mut x = [0i64; 3];
+        let mut y = [0i64; 3];
+        let mut z = [0f32; 3];
+        let mut inv_w = [0f32; 3];
+        for i in 0..3 {
+            let p = clip[i];
+            let iw = 1.0 / p.w;
+            let sx = (p.x * iw * 0.5 + 0.5) * w;
+            let sy = (0.5 - p.y * iw * 0.5) * h;
+            x[i] = snap(sx);
+            y[i] = snap(sy);
+            z[i] = p.z * iw * 0.5 + 0.5;
+            inv_w[i] = iw;
+        }
+        let mut area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
+        if area == 0 {
+            return Err(Reject::Degenerate);
+        }
+        let mut order = [0, 1, 2];
+        if area < 0 {
+            x.swap(1, 2);
+            y.swap(1, 2);
+            z.swap(1, 2);
+            inv_w.swap(1, 2);
+            order.swap(1, 2);
+            area = -area;
+        }
+        let (lo_x, hi_x) = (x.iter().min().unwrap(), x.iter().max().unwrap());
+        let (lo_y, hi_y) = (y.iter().min().unwrap(), y.iter().max().unwrap());
+        // Pixels whose centres lie in [lo, hi]: ceil((lo - HALF) / ONE) ..= floor((hi - HALF) / ONE).
+        let min_x = (lo_x - HALF + ONE - 1).div_euclid(ONE).max(0);
+        let max_x = (hi_x - HALF).div_euclid(ONE).min(width as i64 - 1);
+        let min_y = (lo_y - HALF + ONE - 1).div_euclid(ONE).max(0);
+        let max_y = (hi_y - HALF).div_euclid(ONE).min(height as i64 - 1);
+        if min_x > max_x || min_y > max_y {
+            return Err(Reject::NoSample);
+        }
+        let s = Setup {
+            x,
+            y,
+            z,
+            inv_w,
+            order,
+            area,
+            min_x: min_x as i32,
+            min_y: min_y as i32,
+            max_x: max_x as i32,
+            max_y: max_y as i32,
+        };
+        if s.min_x == s.max_x && s.min_y == s.max_y && !s.covers(s.min_x, s.min_y) {
+            return Err(Reject::NoSample);
+        }
+        Ok(s)
+    }
+
+    /// Top-left bias of edge `k`: 0 for top and left edges, -1 otherwise (so `E >= 0` after
+    /// the bias means inside, `E == 0` on a top or left edge included).
+    #[inline]
+    fn bias(&self, k: usize) -> i64 {
+        let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+        let dx = self.x[b] - self.x[a];
+        let dy = self.y[b] - self.y[a];
+        // With area > 0 in y-down space, a top edge runs in +x with dy == 0 and a left edge
+        // runs upwards (dy < 0).
+        let top_left = (dy == 0 && dx > 0) || dy < 0;
+        if top_left {
+            0
+        } else {
+            -1
+        }
+    }
+
+    /// Unbiased edge function `k` at fixed-point point `(px, py)`.
+    #[inline(always)]
+    pub fn edge_at(&self, k: usize, px: i64, py: i64) -> i64 {
+        let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+        (self.x[b] - self.x[a]) * (py - self.y[a]) - (self.y[b] - self.y[a]) * (px - self.x[a])
+    }
+
+    /// The three edges, stepping from the bounding box's first sample.
+    pub fn edges(&self) -> [Edge; 3] {
+        let (px, py) = (sample_x(self.min_x), sample_x(self.min_y));
+        [0, 1, 2].map(|k| {
+            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+            Edge {
+                origin: self.edge_at(k, px, py) + self.bias(k),
+                step_x: -(self.y[b] - self.y[a]) * ONE,
+                step_y: (self.x[b] - self.x[a]) * ONE,
+            }
+        })
+    }
+
+    /// Whether the centre of pixel `(px, py)` is covered under the fill rule.
+    #[inline]
+    pub fn covers(&self, px: i32, py: i32) -> bool {
+        let (sx, sy) = (sample_x(px), sample_x(py));
+        (0..3).all(|k| self.edge_at(k, sx, sy) + self.bias(k) >= 0)
+    }
+
+    /// Window depth from the three (unbiased) edge values at a sample.
+    #[inline(always)]
+    pub fn depth(&self, e: [i64; 3]) -> f32 {
+        let inv = 1.0 / self.area as f64;
+        let l1 = e[1] as f64 * inv;
+        let l2 = e[2] as f64 * inv;
+        (self.z[0] as f64
+            + (self.z[1] - self.z[0]) as f64 * l1
+            + (self.z[2] - self.z[0]) as f64 * l2) as f32
+    }
+
+    /// Perspective-correct weights of the three corners at screen point `(sx, sy)` in pixels
+    /// (need not be covered: derivatives evaluate neighbouring samples, as helper invocations do).
+    /// `None` where the triangle's plane does not reach that point in front of the eye.
+    #[inline]
+    pub fn weights_at(&self, sx: f64, sy: f64) -> Option<[f32; 3]> {
+        let px = sx * ONE as f64;
+        let py = sy * ONE as f64;
+        let mut l = [0f64; 3];
+        for (k, lk) in l.iter_mut().enumerate() {
+            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+            *lk = (self.x[b] - self.x[a]) as f64 * (py - self.y[a] as f64)
+                - (self.y[b] - self.y[a]) as f64 * (px - self.x[a] as f64);
+        }
+        let p = [
+            l[0] * self.inv_w[0] as f64,
+            l[1] * self.inv_w[1] as f64,
+            l[2] * self.inv_w[2] as f64,
+        ];
+        let sum = p[0] + p[1] + p[2];
+        if sum.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        let inv = 1.0 / sum;
+        Some([
+            (p[0] * inv) as f32,
+            (p[1] * inv) as f32,
+            (p[2] * inv) as f32,
+        ])
+    }
+}

@@ -1,0 +1,64 @@
+//! Counters and stage times of one frame, filled in by the stages that own them.
+
+use std::time::Duration;
+
+/// Event counts of one frame. Sums over chunks and tiles, so exact for any thread count.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    pub vertices_shaded: u64,
+    pub vertices_culled: u64,
+    pub triangles_in: u64,
+    pub triangles_culled: u64,
+    pub triangles_clipped: u64,
+    pub triangles_degenerate: u64,
+    pub triangles_no_sample: u64,
+    pub triangles_set_up: u64,
+    pub bin_entries: u64,
+    pub tiles: u64,
+    /// Samples that passed the edge test.
+    pub fragments: u64,
+    pub depth_rejected: u64,
+    pub pixels_shaded: u64,
+}
+
+impl Counters {
+    pub fn add(&mut self, o: &Counters) {
+        self.vertices_shaded += o.vertices_shaded;
+        self.vertices_culled += o.vertices_culled;
+        self.triangles_in += o.triangles_in;
+        self.triangles_culled += o.triangles_culled;
+        self.triangles_clipped += o.triangles_clipped;
+        self.triangles_degenerate += o.triangles_degenerate;
+        self.triangles_no_sample += o.triangles_no_sample;
+        self.triangles_set_up += o.triangles_set_up;
+        self.bin_entries += o.bin_entries;
+        self.tiles += o.tiles;
+        self.fragments += o.fragments;
+        self.depth_rejected += o.depth_rejected;
+        self.pixels_shaded += o.pixels_shaded;
+    }
+}
+
+/// Wall time of each stage of one frame.
+#[derive(Clone, Debug, Default)]
+pub struct StageTimes {
+    pub stages: Vec<(&'static str, Duration)>,
+}
+
+impl StageTimes {
+    pub fn push(&mut self, name: &'static str, d: Duration) {
+        self.stages.push((name, d));
+    }
+
+    pub fn total(&self) -> Duration {
+        self.stages.iter().map(|s| s.1).sum()
+    }
+}
+
+/// Times a closure and records it under `name`.
+pub fn timed<T>(times: &mut StageTimes, name: &'static str, f: impl FnOnce() -> T) -> T {
+    let t = std::time::Instant::now();
+    let r = f();
+    times.push(name, t.elapsed());
+    r
+}

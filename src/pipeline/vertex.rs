@@ -1,0 +1,68 @@
+//! Vertex stage: runs a vertex shader over every vertex of a draw, in parallel, into a
+//! [`VertexBuffer`] of clip positions and varyings.
+//!
+//! A shader returns `None` for a vertex it culls (for example one that only feeds triangles
+//! wholly outside the frustum); its clip position is stored as NaN and setup drops every
+//! triangle that uses it.
+
+use glam::Vec4;
+use rayon::prelude::*;
+
+/// Most varyings (floats) a vertex may carry.
+pub const MAX_VARYINGS: usize = 8;
+
+/// Post-transform vertices: clip positions and `stride` varyings per vertex.
+#[derive(Clone, Debug, Default)]
+pub struct VertexBuffer {
+    pub clip: Vec<Vec4>,
+    pub varyings: Vec<f32>,
+    pub stride: usize,
+}
+
+impl VertexBuffer {
+    pub fn len(&self) -> usize {
+        self.clip.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.clip.is_empty()
+    }
+
+    #[inline]
+    pub fn varyings(&self, i: usize) -> &[f32] {
+        &self.varyings[i * self.stride..(i + 1) * self.stride]
+    }
+
+    /// Vertices the shader culled.
+    pub fn culled(&self) -> usize {
+        self.clip.iter().filter(|p| p.x.is_nan()).count()
+    }
+}
+
+/// Shades `count` vertices with `shader(i, varyings_out)` in parallel. Vertices are
+/// processed in rows of `row` so that a shader can keep per-row state cheap.
+pub fn run<F>(count: usize, stride: usize, shader: F) -> VertexBuffer
+where
+    F: Fn(usize, &mut [f32]) -> Option<Vec4> + Sync,
+{
+    assert!(stride <= MAX_VARYINGS, "at most {MAX_VARYINGS} varyings");
+    let mut clip = vec![Vec4::ZERO; count];
+    let mut varyings = vec![0.0f32; count * stride];
+    const CHUNK: usize = 4096;
+    let st = stride.max(1);
+    clip.par_chunks_mut(CHUNK)
+        .zip(varyings.par_chunks_mut(CHUNK * st))
+        .enumerate()
+        .for_each(|(c, (clip, var))| {
+            for (k, out) in clip.iter_mut().enumerate() {
+                let i = c * CHUNK + k;
+                let v = &mut var[k * stride..(k + 1) * stride];
+                *out = shader(i, v).unwrap_or(Vec4::NAN);
+            }
+        });
+    VertexBuffer {
+        clip,
+        varyings,
+        stride,
+    }
+}

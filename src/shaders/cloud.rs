@@ -1,0 +1,115 @@
+//! cloud_light.vert / cloud_light.frag as shipped: Phong in view space, eye at the origin,
+//! opaque (SCENE.md, "Clouds").
+//!
+//! `result = (ambient + max(N.L, 0) + specular * max(V.R, 0)^shininess) * objectColor * lightColor`
+//! with `R = reflect(-L, N)`. With [`LightSpace::World`] the light position is used
+//! untransformed against view-space fragments, the shipped code's bug.
+
+use super::reflect;
+use crate::pipeline::{Fragment, FragmentShader};
+use crate::scene::{LightSpace, Scene};
+use glam::{Mat3, Mat4, Vec3, Vec4};
+
+/// Uniforms of cloud_light.vert.
+pub struct CloudVertexUniforms {
+    pub view: Mat4,
+    pub proj: Mat4,
+    pub normal_matrix: Mat3,
+}
+
+/// Varyings of cloud_light.vert.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CloudVaryings {
+    pub view_pos: Vec3,
+    pub view_normal: Vec3,
+}
+
+impl CloudVaryings {
+    pub const COUNT: usize = 6;
+
+    pub fn write(&self, out: &mut [f32]) {
+        out[..3].copy_from_slice(&self.view_pos.to_array());
+        out[3..6].copy_from_slice(&self.view_normal.to_array());
+    }
+
+    pub fn read(v: &[f32]) -> Self {
+        CloudVaryings {
+            view_pos: Vec3::new(v[0], v[1], v[2]),
+            view_normal: Vec3::new(v[3], v[4], v[5]),
+        }
+    }
+}
+
+/// cloud_light.vert `main`.
+pub fn cloud_vertex(u: &CloudVertexUniforms, pos: Vec3, normal: Vec3) -> (Vec4, CloudVaryings) {
+    let view_pos = u.view.transform_point3(pos);
+    (
+        u.proj * view_pos.extend(1.0),
+        CloudVaryings {
+            view_pos,
+            view_normal: u.normal_matrix * normal,
+        },
+    )
+}
+
+/// Uniforms of cloud_light.frag.
+#[derive(Clone, Debug)]
+pub struct CloudFragmentUniforms {
+    /// The light position as the shader receives it (see [`LightSpace`]).
+    pub light_pos: Vec3,
+    pub light_color: Vec3,
+    pub color: Vec3,
+    pub ambient: f32,
+    pub specular: f32,
+    pub shininess: f32,
+}
+
+impl CloudFragmentUniforms {
+    pub fn new(scene: &Scene, view: Mat4) -> Self {
+        let c = &scene.clouds;
+        let world = Vec3::from(scene.light.position);
+        CloudFragmentUniforms {
+            light_pos: match c.light_space {
+                LightSpace::World => world,
+                LightSpace::View => view.transform_point3(world),
+            },
+            light_color: Vec3::from(scene.light.color),
+            color: Vec3::from(c.color),
+            ambient: c.ambient,
+            specular: c.specular,
+            shininess: c.shininess,
+        }
+    }
+}
+
+/// The three Phong terms (before the colour product).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CloudTerms {
+    pub ambient: f32,
+    pub diffuse: f32,
+    pub specular: f32,
+}
+
+pub fn cloud_terms(u: &CloudFragmentUniforms, v: &CloudVaryings) -> CloudTerms {
+    let n = v.view_normal.normalize_or_zero();
+    let l = (u.light_pos - v.view_pos).normalize_or_zero();
+    let view = (-v.view_pos).normalize_or_zero();
+    let r = reflect(-l, n);
+    CloudTerms {
+        ambient: u.ambient,
+        diffuse: n.dot(l).max(0.0),
+        specular: u.specular * view.dot(r).max(0.0).powf(u.shininess),
+    }
+}
+
+/// cloud_light.frag `main`.
+pub fn cloud_fragment(u: &CloudFragmentUniforms, v: &CloudVaryings) -> Vec3 {
+    let t = cloud_terms(u, v);
+    (t.ambient + t.diffuse + t.specular) * u.color * u.light_color
+}
+
+impl FragmentShader for CloudFragmentUniforms {
+    fn shade(&self, f: &Fragment) -> Vec3 {
+        cloud_fragment(self, &CloudVaryings::read(f.var))
+    }
+}

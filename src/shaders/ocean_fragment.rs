@@ -1,0 +1,178 @@
+//! ocean.frag: Blinn-Phong, Fresnel, depth colour, crest foam (fbm), steepness foam (from
+//! derivatives of the wave height) and fog, all in view space (SCENE.md, "Ocean fragment
+//! shader"). [`ShadingModel::Report`] is the report's section C.3 variant.
+//!
+//! [`ocean_terms`] computes each term on its own, so tests and the profiler can look at
+//! them one by one; [`ocean_fragment`] combines them exactly as the GLSL does.
+
+use super::{mix, mix3, smoothstep};
+use crate::noise::{fbm, HashMode, FRAGMENT_HASH};
+use crate::pipeline::{Fragment, FragmentShader};
+use crate::scene::{Scene, ShadingModel};
+use glam::{Mat4, Vec2, Vec3};
+
+use super::ocean_vertex::OceanVaryings;
+
+/// Uniforms of ocean.frag.
+#[derive(Clone, Debug)]
+pub struct OceanFragmentUniforms {
+    pub model: ShadingModel,
+    /// Light position in view space.
+    pub light_pos: Vec3,
+    pub light_color: Vec3,
+    pub deep: Vec3,
+    pub shallow: Vec3,
+    pub ambient: f32,
+    pub specular: f32,
+    pub shininess: f32,
+    pub fresnel: [f32; 2],
+    pub sky: Vec3,
+    pub sky_mix: f32,
+    pub distance: [f32; 2],
+    pub far_mute: f32,
+    pub foam_color: Vec3,
+    pub crest_height: f32,
+    pub crest_range: f32,
+    pub crest_strength: f32,
+    pub noise_scale: f32,
+    pub noise_speed: f32,
+    pub steepness_threshold: f32,
+    pub steepness_gain: f32,
+    pub foam_max: f32,
+    pub fog_color: Vec3,
+    pub fog_density: f32,
+    pub fog_scale: f32,
+    pub fog_max: f32,
+    pub time: f32,
+    pub hash: HashMode,
+}
+
+impl OceanFragmentUniforms {
+    pub fn new(scene: &Scene, view: Mat4) -> Self {
+        let (w, f, g) = (&scene.water, &scene.foam, &scene.fog);
+        OceanFragmentUniforms {
+            model: w.model,
+            light_pos: view.transform_point3(Vec3::from(scene.light.position)),
+            light_color: Vec3::from(scene.light.color),
+            deep: Vec3::from(w.deep),
+            shallow: Vec3::from(w.shallow),
+            ambient: w.ambient,
+            specular: w.specular,
+            shininess: w.shininess,
+            fresnel: w.fresnel,
+            sky: Vec3::from(w.sky),
+            sky_mix: w.sky_mix,
+            distance: w.distance,
+            far_mute: w.far_mute,
+            foam_color: Vec3::from(f.color),
+            crest_height: f.crest_height,
+            crest_range: f.crest_range,
+            crest_strength: f.crest_strength,
+            noise_scale: f.noise_scale,
+            noise_speed: f.noise_speed,
+            steepness_threshold: f.steepness_threshold,
+            steepness_gain: f.steepness_gain,
+            foam_max: f.max,
+            fog_color: Vec3::from(g.color),
+            fog_density: g.density,
+            fog_scale: g.scale,
+            fog_max: g.max,
+            time: scene.time,
+            hash: scene.noise.hash,
+        }
+    }
+}
+
+/// Every term of ocean.frag at one fragment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OceanTerms {
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    pub fresnel: f32,
+    /// 1 in the shipped model; `1 - smoothstep(d0, d1, |pos|)` in the report model.
+    pub distance_factor: f32,
+    /// Depth colour (after far muting in the report model).
+    pub water: Vec3,
+    pub crest_foam: f32,
+    pub steepness: f32,
+    /// Final foam amount after both foam terms and the clamp.
+    pub foam: f32,
+    pub fog: f32,
+}
+
+/// The terms of ocean.frag; `dh` is `(dFdx(waveHeight), dFdy(waveHeight))`.
+pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> OceanTerms {
+    let pos = v.view_pos;
+    let n = v.view_normal.normalize_or_zero();
+    let view = (-pos).normalize_or_zero();
+    let l = (u.light_pos - pos).normalize_or_zero();
+    let h = (l + view).normalize_or_zero();
+    let dist = pos.length();
+    let df = match u.model {
+        ShadingModel::Shipped => 1.0,
+        ShadingModel::Report => 1.0 - smoothstep(u.distance[0], u.distance[1], dist),
+    };
+
+    let ambient = u.ambient * u.light_color * df;
+    let diffuse = n.dot(l).max(0.0) * u.light_color;
+    let specular = u.specular * n.dot(h).max(0.0).powf(u.shininess) * u.light_color * df;
+    let fresnel = mix(
+        u.fresnel[0],
+        u.fresnel[1],
+        (1.0 - n.dot(view).max(0.0)).powi(4),
+    ) * df;
+
+    let depth_factor = ((v.wave_height + 25.0) / 50.0).clamp(0.0, 1.0);
+    let mut water = mix3(u.deep, u.shallow, depth_factor);
+    if u.model == ShadingModel::Report {
+        water = mix3(water, u.fog_color, u.far_mute * (1.0 - df));
+    }
+
+    let mut crest_foam = 0.0;
+    if v.wave_height > u.crest_height {
+        let p = Vec2::new(pos.x, pos.z) * u.noise_scale + Vec2::splat(u.noise_speed * u.time);
+        crest_foam = (v.wave_height - u.crest_height) / u.crest_range
+            * fbm(u.hash, FRAGMENT_HASH, p)
+            * u.crest_strength;
+    }
+    let steepness = 0.5 * dh.length();
+    let mut foam = crest_foam;
+    if steepness > u.steepness_threshold {
+        foam = foam.max((steepness - u.steepness_threshold) * u.steepness_gain);
+    }
+    let foam = foam.clamp(0.0, u.foam_max);
+    let fog = (dist * u.fog_density * u.fog_scale).clamp(0.0, u.fog_max);
+    OceanTerms {
+        ambient,
+        diffuse,
+        specular,
+        fresnel,
+        distance_factor: df,
+        water,
+        crest_foam,
+        steepness,
+        foam,
+        fog,
+    }
+}
+
+/// Combines the terms as ocean.frag's `main` does.
+pub fn combine(u: &OceanFragmentUniforms, t: &OceanTerms) -> Vec3 {
+    let lit = t.water * (t.ambient + t.diffuse) + t.specular;
+    let lit = mix3(lit, u.sky, u.sky_mix * t.fresnel);
+    let color = mix3(lit, u.foam_color, t.foam);
+    mix3(color, u.fog_color, t.fog)
+}
+
+/// ocean.frag `main`.
+pub fn ocean_fragment(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Vec3 {
+    combine(u, &ocean_terms(u, v, dh))
+}
+
+impl FragmentShader for OceanFragmentUniforms {
+    fn shade(&self, f: &Fragment) -> Vec3 {
+        let v = OceanVaryings::read(f.var);
+        ocean_fragment(self, &v, Vec2::new(f.ddx[6], f.ddy[6]))
+    }
+}

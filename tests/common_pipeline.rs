@@ -1,0 +1,48 @@
+// Helpers shared by the pipeline tests: draw raw clip-space triangles through the real
+// pipeline with a shader that outputs its first three varyings as colour.
+#![allow(dead_code)]
+
+use glam::{Vec3, Vec4};
+use stormsea::pipeline::{
+    self, Counters, Draw, Fragment, FragmentShader, StageTimes, VertexBuffer,
+};
+use stormsea::Image;
+
+pub struct VaryingColor;
+
+impl FragmentShader for VaryingColor {
+    fn shade(&self, f: &Fragment) -> Vec3 {
+        Vec3::new(f.var[0], f.var[1], f.var[2])
+    }
+}
+
+/// Screen pixel coordinates (y down) to clip space with w = 1 and the given NDC depth.
+pub fn screen_to_clip(sx: f32, sy: f32, z: f32, w: u32, h: u32) -> Vec4 {
+    Vec4::new(sx / w as f32 * 2.0 - 1.0, 1.0 - sy / h as f32 * 2.0, z, 1.0)
+}
+
+/// Draws triangles (clip positions + 3 varyings per vertex) over a black background.
+pub fn draw(
+    clip: Vec<Vec4>,
+    varyings: Vec<[f32; 3]>,
+    tris: Vec<[u32; 3]>,
+    w: u32,
+    h: u32,
+) -> (Image, Counters) {
+    let vb = VertexBuffer {
+        clip,
+        varyings: varyings.iter().flatten().copied().collect(),
+        stride: 3,
+    };
+    let shader = VaryingColor;
+    let draws = [Draw {
+        vertices: &vb,
+        indices: &tris,
+        shader: &shader,
+    }];
+    let mut counters = Counters::default();
+    let mut times = StageTimes::default();
+    let bg = |_x: u32, _y: u32| Vec3::ZERO;
+    let image = pipeline::draw_frame(&draws, &bg, w, h, &mut counters, &mut times);
+    (image, counters)
+}

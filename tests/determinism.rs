@@ -1,0 +1,64 @@
+//! Determinism: the same frame, byte for byte, for any thread count.
+
+use stormsea::{render, with_threads, Preset, Scene, View};
+
+fn small(preset: Preset) -> Scene {
+    Scene::preset_with_overrides(
+        preset,
+        &[
+            "ocean.n=192".into(),
+            "frame.width=240".into(),
+            "frame.height=135".into(),
+            "clouds.count=30".into(),
+        ],
+    )
+    .unwrap()
+}
+
+#[test]
+fn one_two_and_three_threads_give_identical_png_bytes() {
+    for preset in [Preset::Storm, Preset::Original] {
+        let scene = small(preset);
+        let png = |threads| {
+            let frame = with_threads(Some(threads), || render(&scene, View::Shaded))
+                .unwrap()
+                .unwrap();
+            stormsea::output::encode_png(&frame.image).unwrap()
+        };
+        let one = png(1);
+        assert_eq!(one, png(2), "{preset:?}: 1 vs 2 threads");
+        assert_eq!(one, png(3), "{preset:?}: 1 vs 3 threads");
+    }
+}
+
+#[test]
+fn counters_do_not_depend_on_threads() {
+    let scene = small(Preset::Storm);
+    let stats = |threads| {
+        with_threads(Some(threads), || render(&scene, View::Shaded))
+            .unwrap()
+            .unwrap()
+            .stats
+            .counters
+    };
+    assert_eq!(stats(1), stats(2));
+}
+
+#[test]
+fn wireframe_is_deterministic_too() {
+    let scene = small(Preset::Original);
+    let img = |threads| {
+        with_threads(Some(threads), || render(&scene, View::Wireframe))
+            .unwrap()
+            .unwrap()
+            .image
+    };
+    let a = img(1);
+    assert_eq!(a, img(2));
+    // Ocean edge colour appears, over the background.
+    let ocean = (0..a.height)
+        .flat_map(|y| (0..a.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| a.pixel(x, y) == [100, 150, 200])
+        .count();
+    assert!(ocean > 100, "only {ocean} pixels in the ocean edge colour");
+}

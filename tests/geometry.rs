@@ -1,0 +1,124 @@
+//! Geometry: grid counts and indices, watertight spheres, deterministic cloud layout.
+
+use std::collections::HashMap;
+use stormsea::geometry::{layout, OceanGrid, UvSphere};
+use stormsea::scene::Scene;
+use stormsea::Preset;
+
+#[test]
+fn grid_counts_for_the_headline_n() {
+    // SCENE.md: N = 2048 gives 4,194,304 vertices, 8,380,418 triangles, 25,141,254 indices.
+    let g = OceanGrid {
+        n: 2048,
+        l: 2000.0,
+        heights: Vec::new(),
+    };
+    assert_eq!(g.vertex_count(), 4_194_304);
+    assert_eq!(g.triangle_count(), 8_380_418);
+    assert_eq!(g.triangle_count() * 3, 25_141_254);
+    // Grid spans -1000 .. +999.02 on both axes.
+    let (lo, hi) = g.extent();
+    assert_eq!(lo, -1000.0);
+    assert!((hi - 999.0234).abs() < 1e-3);
+}
+
+#[test]
+fn grid_triangles_follow_scene_md() {
+    let g = OceanGrid {
+        n: 4,
+        l: 4.0,
+        heights: vec![0.0; 16],
+    };
+    // Cell (0,0): (i, i+1, i+N) and (i+1, i+N+1, i+N).
+    assert_eq!(g.triangle(0), [0, 1, 4]);
+    assert_eq!(g.triangle(1), [1, 5, 4]);
+    // Cell (1, 2) = 2*(2*3 + 1) = triangle 14: i = 2*4 + 1 = 9.
+    assert_eq!(g.triangle(14), [9, 10, 13]);
+    assert_eq!(g.triangle(15), [10, 14, 13]);
+}
+
+#[test]
+fn grid_is_watertight() {
+    let g = OceanGrid {
+        n: 9,
+        l: 9.0,
+        heights: vec![0.0; 81],
+    };
+    let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
+    for t in 0..g.triangle_count() {
+        let [a, b, c] = g.triangle(t);
+        for (p, q) in [(a, b), (b, c), (c, a)] {
+            *edges.entry((p.min(q), p.max(q))).or_default() += 1;
+        }
+    }
+    // Interior edges are shared by exactly two triangles, border edges by one.
+    let border = |(p, q): (u32, u32)| {
+        let on = |v: u32, f: fn(u32) -> bool| f(v % 9) && f(q % 9) || f(v / 9) && f(q / 9);
+        on(p, |c| c == 0) || on(p, |c| c == 8)
+    };
+    for (&e, &n) in &edges {
+        assert_eq!(n, if border(e) { 1 } else { 2 }, "edge {e:?}");
+    }
+}
+
+#[test]
+fn uv_sphere_is_watertight_and_consistently_wound() {
+    for (rings, segments) in [(16, 32), (3, 3), (7, 11)] {
+        let s = UvSphere::new(rings, segments);
+        assert_eq!(s.points.len() as u32, (rings - 1) * segments + 2);
+        assert_eq!(s.triangles.len() as u32, 2 * segments * (rings - 1));
+        let mut directed: HashMap<(u32, u32), i32> = HashMap::new();
+        for t in &s.triangles {
+            for (p, q) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                *directed.entry((p, q)).or_default() += 1;
+            }
+            // Counter-clockwise seen from outside: the face normal points away from the centre.
+            let [a, b, c] = t.map(|i| s.points[i as usize]);
+            assert!(
+                (b - a).cross(c - a).dot(a + b + c) > 0.0,
+                "inward face {t:?}"
+            );
+        }
+        // Every directed edge appears once and its reverse once: closed, orientable.
+        for (&(p, q), &n) in &directed {
+            assert_eq!(n, 1, "edge ({p},{q}) repeated");
+            assert_eq!(
+                directed.get(&(q, p)),
+                Some(&1),
+                "edge ({p},{q}) has no twin"
+            );
+        }
+        for p in &s.points {
+            assert!((p.length() - 1.0).abs() < 1e-6);
+        }
+    }
+}
+
+#[test]
+fn cloud_layout_is_seeded_and_in_range() {
+    let scene: Scene = Preset::Original.scene();
+    let c = &scene.clouds;
+    let a = layout(c);
+    let b = layout(c);
+    assert_eq!(a, b);
+    assert_eq!(a.len(), 100);
+    for cloud in &a {
+        assert!((-1000.0..1000.0).contains(&cloud.center.x));
+        assert!((350.0..400.0).contains(&cloud.center.y));
+        assert!((1.0..2.0).contains(&cloud.scale));
+        // A centre sphere plus 12..19 more.
+        assert!((13..=20).contains(&cloud.spheres.len()));
+        let core = cloud.spheres[0];
+        assert_eq!(core.center, cloud.center);
+        assert!((60.0 * cloud.scale..80.0 * cloud.scale).contains(&core.radius));
+        for s in &cloud.spheres[1..] {
+            let off = (s.center - cloud.center) / cloud.scale;
+            let horizontal = off.x.hypot(off.z);
+            assert!((24.99..75.01).contains(&horizontal), "{horizontal}");
+            assert!((-25.01..25.01).contains(&off.y));
+        }
+    }
+    let mut other = c.clone();
+    other.seed = 1;
+    assert_ne!(layout(&other), a);
+}

@@ -1,0 +1,246 @@
+//! Shader terms at hand-computed points (values worked out on paper from SCENE.md's formulas).
+
+use glam::{Mat4, Vec2, Vec3};
+use stormsea::scene::{LightSpace, ShadingModel};
+use stormsea::shaders::background::{background, BackgroundUniforms};
+use stormsea::shaders::cloud::{cloud_fragment, cloud_terms, CloudFragmentUniforms, CloudVaryings};
+use stormsea::shaders::ocean_fragment::{combine, ocean_terms, OceanFragmentUniforms};
+use stormsea::shaders::ocean_vertex::{displace, OceanVaryings, OceanVertexUniforms};
+use stormsea::shaders::{mix, reflect, smoothstep};
+use stormsea::Preset;
+
+fn close(a: f32, b: f32, tol: f32) -> bool {
+    (a - b).abs() <= tol
+}
+
+fn close3(a: Vec3, b: Vec3, tol: f32) {
+    assert!((a - b).abs().max_element() <= tol, "{a} vs {b}");
+}
+
+/// Ocean uniforms of the original preset with the light at (0, 100, 0) in view space.
+fn ocean_uniforms(model: ShadingModel) -> OceanFragmentUniforms {
+    let mut u = OceanFragmentUniforms::new(&Preset::Original.scene(), Mat4::IDENTITY);
+    u.light_pos = Vec3::new(0.0, 100.0, 0.0);
+    u.model = model;
+    u
+}
+
+#[test]
+fn ocean_shipped_terms() {
+    let u = ocean_uniforms(ShadingModel::Shipped);
+    let v = OceanVaryings {
+        view_pos: Vec3::new(0.0, 0.0, -10.0),
+        view_normal: Vec3::new(0.0, 2.0, 0.0), // normalized by the shader
+        wave_height: 0.0,
+    };
+    let t = ocean_terms(&u, &v, Vec2::new(0.8, 0.6));
+    let lc = Vec3::new(0.9, 0.95, 1.0);
+    // ambient = 0.15 * lightColor.
+    close3(t.ambient, 0.15 * lc, 1e-6);
+    // L = normalize(0, 100, 10): N.L = 100 / sqrt(10100) = 0.995037.
+    close3(t.diffuse, 0.995037 * lc, 1e-5);
+    // H = normalize(L + V) = (0, 0.671005, 0.741455): 1.2 * 0.671005^150 ~ 1e-26.
+    assert!(t.specular.max_element() < 1e-20);
+    // N.V = 0: fresnel = mix(0.02, 0.6, 1) = 0.6.
+    assert!(close(t.fresnel, 0.6, 1e-6));
+    // depthFactor = 25/50: water = mix(deep, shallow, 0.5) = (0.045, 0.10, 0.16).
+    close3(t.water, Vec3::new(0.045, 0.10, 0.16), 1e-6);
+    // No crest foam at h = 0; steepness = 0.5 * |(0.8, 0.6)| = 0.5 -> (0.5-0.35)*1.5 = 0.225.
+    assert_eq!(t.crest_foam, 0.0);
+    assert!(close(t.steepness, 0.5, 1e-6));
+    assert!(close(t.foam, 0.225, 1e-6));
+    // Fog: 10 * 0.0008 * 0.01 = 8e-5.
+    assert!(close(t.fog, 8e-5, 1e-9));
+    // Combined: lit = water*(ambient+diffuse) + spec; mix with sky by 0.3*0.6; foam; fog.
+    let lit = Vec3::new(0.045, 0.10, 0.16) * (0.15 * lc + 0.995037 * lc);
+    let lit = lit + (Vec3::new(0.4, 0.45, 0.5) - lit) * 0.18;
+    let c = lit + (Vec3::new(0.85, 0.90, 0.95) - lit) * 0.225;
+    let c = c + (Vec3::new(0.02, 0.03, 0.05) - c) * 8e-5;
+    close3(combine(&u, &t), c, 1e-5);
+}
+
+#[test]
+fn ocean_specular_peak_and_foam_clamp() {
+    let u = ocean_uniforms(ShadingModel::Shipped);
+    // Normal along the half vector: N.H = 1, specular = 1.2 * lightColor.
+    let pos = Vec3::new(0.0, 0.0, -10.0);
+    let l = (u.light_pos - pos).normalize();
+    let h = (l + (-pos).normalize()).normalize();
+    let v = OceanVaryings {
+        view_pos: pos,
+        view_normal: h,
+        wave_height: 100.0,
+    };
+    let t = ocean_terms(&u, &v, Vec2::new(10.0, 0.0));
+    close3(t.specular, 1.2 * Vec3::new(0.9, 0.95, 1.0), 1e-4);
+    // Steepness 5 gives (5 - 0.35) * 1.5 = 6.975, clamped to 0.7.
+    assert_eq!(t.foam, 0.7);
+    // Crest foam = (100 - 18)/20 * fbm * 0.8 with fbm in [0, 0.9375).
+    assert!(t.crest_foam >= 0.0 && t.crest_foam < 4.1 * 0.9375 * 0.8);
+}
+
+#[test]
+fn ocean_report_terms_fade_with_distance() {
+    let u = ocean_uniforms(ShadingModel::Report);
+    // Halfway through water.distance = [150, 1500]: smoothstep = 0.5, distanceFactor = 0.5.
+    let d = 0.5 * (150.0 + 1500.0);
+    let v = OceanVaryings {
+        view_pos: Vec3::new(0.0, 0.0, -d),
+        view_normal: Vec3::Y,
+        wave_height: 0.0,
+    };
+    let t = ocean_terms(&u, &v, Vec2::ZERO);
+    assert!(close(t.distance_factor, 0.5, 1e-6));
+    close3(t.ambient, 0.5 * 0.15 * Vec3::new(0.9, 0.95, 1.0), 1e-6);
+    // Fresnel (original's [0.02, 0.6] here) at N.V = 0 is 0.6, times 0.5.
+    assert!(close(t.fresnel, 0.3, 1e-6));
+    // far_mute is 0 in the original preset: water unchanged.
+    close3(t.water, Vec3::new(0.045, 0.10, 0.16), 1e-6);
+    let mut u2 = u.clone();
+    u2.far_mute = 0.6;
+    let t2 = ocean_terms(&u2, &v, Vec2::ZERO);
+    // mix(water, fog, 0.6 * 0.5).
+    let w = Vec3::new(0.045, 0.10, 0.16);
+    close3(t2.water, w + (Vec3::new(0.02, 0.03, 0.05) - w) * 0.3, 1e-6);
+}
+
+#[test]
+fn cloud_phong_terms() {
+    let u = CloudFragmentUniforms::new(&Preset::Original.scene(), Mat4::IDENTITY);
+    let mut u = u;
+    u.light_pos = Vec3::ZERO;
+    // Facing the eye with the light at the eye: N.L = 1, R = V, V.R = 1.
+    let v = CloudVaryings {
+        view_pos: Vec3::new(0.0, 0.0, -10.0),
+        view_normal: Vec3::Z,
+    };
+    let t = cloud_terms(&u, &v);
+    assert_eq!((t.ambient, t.diffuse), (0.1, 1.0));
+    assert!(close(t.specular, 0.5, 1e-6));
+    // (0.1 + 1 + 0.5) * 0.75 * lightColor = 1.2 * lightColor.
+    close3(
+        cloud_fragment(&u, &v),
+        1.2 * Vec3::new(0.9, 0.95, 1.0),
+        1e-5,
+    );
+    // Lit from behind: ambient only.
+    u.light_pos = Vec3::new(0.0, 0.0, -20.0);
+    close3(
+        cloud_fragment(&u, &v),
+        0.1 * 0.75 * Vec3::new(0.9, 0.95, 1.0),
+        1e-6,
+    );
+}
+
+#[test]
+fn cloud_light_space_world_is_the_shipped_bug() {
+    let mut scene = Preset::Original.scene();
+    let view = Mat4::look_at_rh(
+        Vec3::new(0.0, 100.0, 600.0),
+        Vec3::new(20.0, 100.0, 0.0),
+        Vec3::Y,
+    );
+    scene.clouds.light_space = LightSpace::World;
+    let world = CloudFragmentUniforms::new(&scene, view);
+    assert_eq!(world.light_pos, Vec3::new(500.0, 800.0, 400.0));
+    scene.clouds.light_space = LightSpace::View;
+    let fixed = CloudFragmentUniforms::new(&scene, view);
+    close3(
+        fixed.light_pos,
+        view.transform_point3(Vec3::new(500.0, 800.0, 400.0)),
+        1e-3,
+    );
+}
+
+#[test]
+fn background_gradient_rows() {
+    let scene = Preset::Original.scene();
+    let u = BackgroundUniforms::new(&scene.background, 100);
+    let top = Vec3::new(80.0, 90.0, 100.0) / 255.0;
+    let bottom = Vec3::new(40.0, 50.0, 60.0) / 255.0;
+    close3(background(&u, 0), top + (bottom - top) * 0.005, 1e-6);
+    close3(background(&u, 99), top + (bottom - top) * 0.995, 1e-6);
+}
+
+#[test]
+fn glsl_helpers() {
+    assert_eq!(mix(2.0, 4.0, 0.25), 2.5);
+    assert_eq!(smoothstep(0.0, 1.0, 0.5), 0.5);
+    assert_eq!(smoothstep(0.0, 1.0, -1.0), 0.0);
+    assert_eq!(smoothstep(0.0, 1.0, 2.0), 1.0);
+    assert_eq!(
+        reflect(Vec3::new(1.0, -1.0, 0.0), Vec3::Y),
+        Vec3::new(1.0, 1.0, 0.0)
+    );
+}
+
+#[test]
+fn vertex_stage_flat_sea_without_waves() {
+    // No waves and no chop: the surface stays where stage 1 put it, normal straight up.
+    let mut scene = Preset::Original.scene();
+    scene.waves.amplitude.clear();
+    scene.waves.wavelength.clear();
+    scene.waves.speed.clear();
+    scene.waves.direction.clear();
+    scene.ocean.chop = 0.0;
+    let u = OceanVertexUniforms::new(&scene, Mat4::IDENTITY, Mat4::IDENTITY, -1000.0, 1000.0);
+    let (p, n) = displace(&u, Vec3::new(12.0, 3.5, -40.0));
+    assert_eq!(p, Vec3::new(12.0, 3.5, -40.0));
+    assert_eq!(n, Vec3::Y);
+}
+
+#[test]
+fn vertex_stage_single_wave_by_hand() {
+    // One wave, integer hash, a point: recompute theta from SCENE.md by hand (with the same
+    // noise calls) and check the height, horizontal shift and normal.
+    use stormsea::noise::{value_noise, HashMode, VERTEX_HASH};
+    let mut scene = Preset::Original.scene();
+    scene.noise.hash = HashMode::Integer;
+    scene.waves.amplitude = vec![10.0];
+    scene.waves.wavelength = vec![200.0];
+    scene.waves.speed = vec![10.5];
+    scene.waves.direction = vec![[0.85, 0.52]];
+    scene.ocean.chop = 0.0;
+    scene.time = 2.0;
+    let u = OceanVertexUniforms::new(&scene, Mat4::IDENTITY, Mat4::IDENTITY, -1000.0, 1000.0);
+    let p = Vec3::new(120.0, 0.0, -75.0);
+    let sn = |q: Vec2| value_noise(HashMode::Integer, VERTEX_HASH, q);
+    let xz = Vec2::new(p.x, p.z);
+    let s = sn(xz * 0.003);
+    let lambda = 200.0 * (0.85 + 0.3 * sn(xz * 0.005));
+    let k = std::f32::consts::TAU / lambda;
+    let speed = 10.5 * (0.95 + 0.1 * s);
+    let phase = sn(Vec2::new(0.0, s)) * std::f32::consts::TAU;
+    let angle = sn(xz * 0.008) * 0.15;
+    let d = Vec2::new(
+        0.85 * angle.cos() - 0.52 * angle.sin(),
+        0.85 * angle.sin() + 0.52 * angle.cos(),
+    )
+    .normalize();
+    let a = 10.0 * (0.9 + 0.2 * sn(xz * 0.006));
+    let theta = k * d.dot(xz) - speed * 2.0 + phase;
+    let steep = 0.15 + 0.1 * sn(xz * 0.008);
+    let q = steep / (k * a * 5.0);
+    let (out, n) = displace(&u, p);
+    assert!(
+        close(out.y, a * theta.sin(), 1e-4),
+        "{} vs {}",
+        out.y,
+        a * theta.sin()
+    );
+    assert!(close(out.x, p.x + q * a * d.x * theta.cos(), 1e-4));
+    assert!(close(out.z, p.z + q * a * d.y * theta.cos(), 1e-4));
+    let w = k * a;
+    let t = Vec3::new(
+        1.0 - q * d.x * d.x * w * theta.sin(),
+        d.x * w * theta.cos(),
+        -q * d.x * d.y * w * theta.sin(),
+    );
+    let b = Vec3::new(
+        -q * d.x * d.y * w * theta.sin(),
+        d.y * w * theta.cos(),
+        1.0 - q * d.y * d.y * w * theta.sin(),
+    );
+    close3(n, b.cross(t).normalize(), 1e-5);
+    assert!(n.y > 0.0, "the normal points up");
+}
