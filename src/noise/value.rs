@@ -174,12 +174,19 @@ impl Lattice {
         if (dx as u32) < self.w as u32 && (dy as u32) < self.h as u32 {
             self.values[(dy * self.w + dx) as usize]
         } else {
-            corner_hash(self.mode, self.key, ix, iy)
+            self.outside(ix, iy)
         }
     }
 
+    /// Corners outside the table (rare: only when a call site leaves its precomputed range).
+    #[cold]
+    #[inline(never)]
+    fn outside(&self, ix: i32, iy: i32) -> f32 {
+        corner_hash(self.mode, self.key, ix, iy)
+    }
+
     /// Value noise at `p`, bit-identical to [`value_noise`] with the same mode and key.
-    #[inline]
+    #[inline(always)]
     pub fn noise(&self, p: Vec2) -> f32 {
         let i = floor2(p);
         let f = p - i;

@@ -66,27 +66,15 @@ fn raster_tile(
         if bx0 > bx1 || by0 > by1 {
             continue;
         }
-        let edges = s.edges();
-        // Biased edge values at (bx0, by0).
-        let dx = (bx0 - s.min_x) as i64;
-        let dy = (by0 - s.min_y) as i64;
-        let mut row = edges.map(|e| e.origin + e.step_x * dx + e.step_y * dy);
-        // Unbiased = biased - bias; recover the bias to get exact barycentrics for depth.
-        let bias = [0, 1, 2].map(|k| {
-            edges[k].origin
-                - s.edge_at(
-                    k,
-                    super::setup::sample_x(s.min_x),
-                    super::setup::sample_x(s.min_y),
-                )
-        });
+        let edges = s.edges_from(bx0, by0);
+        let mut row = edges.map(|e| e.origin);
         for py in by0..=by1 {
             let mut e = row;
             let base = ((py as u32 - y0) * w) as usize;
             for px in bx0..=bx1 {
-                if e[0] >= 0 && e[1] >= 0 && e[2] >= 0 {
+                if s.inside(e) {
                     vis.counters.fragments += 1;
-                    let z = s.depth([e[0] - bias[0], e[1] - bias[1], e[2] - bias[2]]);
+                    let z = s.depth(e);
                     let i = base + (px as u32 - x0) as usize;
                     if z < vis.depth[i] {
                         vis.depth[i] = z;

@@ -32,6 +32,11 @@ pub struct Setup {
     pub order: [usize; 3],
     /// Twice the signed area in fixed point squared units (> 0).
     pub area: i64,
+    /// Fill rule per edge: a sample is inside edge `k` when its edge value is `>= min_edge[k]`
+    /// (0 for top and left edges, 1 otherwise, so samples exactly on other edges are out).
+    pub min_edge: [i64; 3],
+    /// Depth plane: `z = z[0] + e1 * dz[0] + e2 * dz[1]` from edge values `e1`, `e2`.
+    dz: [f64; 2],
     /// Inclusive pixel bounds of the samples the triangle may cover, clamped to the target.
     pub min_x: i32,
     pub min_y: i32,
@@ -43,7 +48,7 @@ pub struct Setup {
 /// the barycentric weight of corner `k` (times `area`).
 #[derive(Clone, Copy, Debug)]
 pub struct Edge {
-    /// Value at the first sample of the bounding box (`min_x`, `min_y`), bias applied.
+    /// Value at the starting sample.
     pub origin: i64,
     /// Change per pixel step in x and in y.
     pub step_x: i64,
@@ -118,18 +123,25 @@ impl Setup {
         if min_x > max_x || min_y > max_y {
             return Err(Reject::NoSample);
         }
-        let s = Setup {
+        let inv_area = 1.0 / area as f64;
+        let mut s = Setup {
             x,
             y,
             z,
             inv_w,
             order,
             area,
+            min_edge: [0; 3],
+            dz: [
+                (z[1] - z[0]) as f64 * inv_area,
+                (z[2] - z[0]) as f64 * inv_area,
+            ],
             min_x: min_x as i32,
             min_y: min_y as i32,
             max_x: max_x as i32,
             max_y: max_y as i32,
         };
+        s.min_edge = [0, 1, 2].map(|k| -s.bias(k));
         if s.min_x == s.max_x && s.min_y == s.max_y && !s.covers(s.min_x, s.min_y) {
             return Err(Reject::NoSample);
         }
@@ -160,17 +172,23 @@ impl Setup {
         (self.x[b] - self.x[a]) * (py - self.y[a]) - (self.y[b] - self.y[a]) * (px - self.x[a])
     }
 
-    /// The three edges, stepping from the bounding box's first sample.
-    pub fn edges(&self) -> [Edge; 3] {
-        let (px, py) = (sample_x(self.min_x), sample_x(self.min_y));
+    /// The three edges (unbiased values), stepping from sample `(px, py)`.
+    pub fn edges_from(&self, px: i32, py: i32) -> [Edge; 3] {
+        let (sx, sy) = (sample_x(px), sample_x(py));
         [0, 1, 2].map(|k| {
             let (a, b) = ((k + 1) % 3, (k + 2) % 3);
             Edge {
-                origin: self.edge_at(k, px, py) + self.bias(k),
+                origin: self.edge_at(k, sx, sy),
                 step_x: -(self.y[b] - self.y[a]) * ONE,
                 step_y: (self.x[b] - self.x[a]) * ONE,
             }
         })
+    }
+
+    /// Whether unbiased edge values `e` are inside under the fill rule.
+    #[inline(always)]
+    pub fn inside(&self, e: [i64; 3]) -> bool {
+        e[0] >= self.min_edge[0] && e[1] >= self.min_edge[1] && e[2] >= self.min_edge[2]
     }
 
     /// Whether the centre of pixel `(px, py)` is covered under the fill rule.
@@ -183,12 +201,7 @@ impl Setup {
     /// Window depth from the three (unbiased) edge values at a sample.
     #[inline(always)]
     pub fn depth(&self, e: [i64; 3]) -> f32 {
-        let inv = 1.0 / self.area as f64;
-        let l1 = e[1] as f64 * inv;
-        let l2 = e[2] as f64 * inv;
-        (self.z[0] as f64
-            + (self.z[1] - self.z[0]) as f64 * l1
-            + (self.z[2] - self.z[0]) as f64 * l2) as f32
+        (self.z[0] as f64 + e[1] as f64 * self.dz[0] + e[2] as f64 * self.dz[1]) as f32
     }
 
     /// Perspective-correct weights of the three corners at screen point `(sx, sy)` in pixels
