@@ -10,7 +10,7 @@ use crate::shaders::cloud::{
     cloud_vertex, CloudFragmentUniforms, CloudVaryings, CloudVertexUniforms,
 };
 use crate::shaders::ocean_fragment::OceanFragmentUniforms;
-use crate::shaders::ocean_vertex::{ocean_vertex, OceanVaryings, OceanVertexUniforms};
+use crate::shaders::ocean_vertex::{ocean_vertex, OceanVaryings, OceanVertexUniforms, RowNoise};
 use crate::{Error, Image};
 use glam::Mat3;
 
@@ -57,15 +57,20 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
     let (lo, hi) = grid.extent();
     let ocean_u = OceanVertexUniforms::new(scene, camera.view, camera.proj, lo, hi);
     let ocean_vb = timed(&mut times, "vertex", || {
-        pipeline::vertex::run(grid.vertex_count(), OceanVaryings::COUNT, |i, out| {
-            let (x, z) = (i as u32 % n, i as u32 / n);
-            if !mask.vertex_needed(x, z, n) {
-                return None;
-            }
-            let (clip, v) = ocean_vertex(&ocean_u, grid.position(x, z));
-            v.write(out);
-            Some(clip)
-        })
+        pipeline::vertex::run_with(
+            grid.vertex_count(),
+            OceanVaryings::COUNT,
+            RowNoise::default,
+            |rows, i, out| {
+                let (x, z) = (i as u32 % n, i as u32 / n);
+                if !mask.vertex_needed(x, z, n) {
+                    return None;
+                }
+                let (clip, v) = ocean_vertex(&ocean_u, rows, grid.position(x, z));
+                v.write(out);
+                Some(clip)
+            },
+        )
     });
     let cloud_u = CloudVertexUniforms {
         view: camera.view,

@@ -165,3 +165,24 @@ fn fbm_is_four_octaves() {
         assert!((0.0..0.9375).contains(&got));
     }
 }
+
+#[test]
+fn lattice_rows_match_the_table() {
+    // A row prepared for y gives the same bits as the 2D lookup, inside and outside the table.
+    for mode in [HashMode::Sin, HashMode::Integer] {
+        let table = Lattice::covering(mode, VERTEX_HASH, Vec2::splat(-3.0), Vec2::splat(6.0));
+        let mut row = LatticeRow::default();
+        for j in 0..40 {
+            let y = -5.0 + j as f32 * 0.37;
+            table.row(y, &mut row);
+            for i in 0..300 {
+                let x = -6.0 + i as f32 * 0.0517;
+                assert_eq!(
+                    row.noise(&table, x).to_bits(),
+                    table.noise(Vec2::new(x, y)).to_bits(),
+                    "{mode:?} at ({x}, {y})"
+                );
+            }
+        }
+    }
+}

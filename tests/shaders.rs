@@ -244,3 +244,31 @@ fn vertex_stage_single_wave_by_hand() {
     close3(n, b.cross(t).normalize(), 1e-5);
     assert!(n.y > 0.0, "the normal points up");
 }
+
+#[test]
+fn row_state_does_not_change_the_vertex() {
+    // The vertex stage reuses per-row noise; any prior state must give the same bits.
+    use stormsea::shaders::ocean_vertex::{displace_in_row, RowNoise};
+    let scene = Preset::Storm.scene();
+    let u = OceanVertexUniforms::new(&scene, Mat4::IDENTITY, Mat4::IDENTITY, -1000.0, 1000.0);
+    let mut rows = RowNoise::default();
+    for (x, z) in [
+        (0.0, 0.0),
+        (1.5, 0.0),
+        (-700.25, 0.0),
+        (3.0, 412.0),
+        (999.0, -1000.0),
+    ] {
+        let p = Vec3::new(x, 7.5, z);
+        let fresh = displace(&u, p);
+        let reused = displace_in_row(&u, &mut rows, p);
+        assert_eq!(
+            fresh.0.to_array().map(f32::to_bits),
+            reused.0.to_array().map(f32::to_bits)
+        );
+        assert_eq!(
+            fresh.1.to_array().map(f32::to_bits),
+            reused.1.to_array().map(f32::to_bits)
+        );
+    }
+}

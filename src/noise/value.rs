@@ -83,10 +83,21 @@ pub fn corner_hash(mode: HashMode, key: HashKey, ix: i32, iy: i32) -> f32 {
 
 #[inline(always)]
 fn blend(a: f32, b: f32, c: f32, d: f32, f: Vec2) -> f32 {
-    let u = f * f * (Vec2::splat(3.0) - 2.0 * f);
-    let ab = a + (b - a) * u.x;
-    let cd = c + (d - c) * u.x;
-    ab + (cd - ab) * u.y
+    // The y blend first, then x: the same bilinear value as the GLSL's x-then-y `mix`es up to
+    // rounding, and the order that lets [`LatticeRow`] share the y blend along a row.
+    let uy = smooth(f.y);
+    lerp(lerp(a, c, uy), lerp(b, d, uy), smooth(f.x))
+}
+
+/// The blend weight `f*f*(3-2f)`.
+#[inline(always)]
+fn smooth(f: f32) -> f32 {
+    f * f * (3.0 - 2.0 * f)
+}
+
+#[inline(always)]
+fn lerp(a: f32, b: f32, t: f32) -> f32 {
+    a + (b - a) * t
 }
 
 /// Value noise at `p` from the hash directly (no table): GLSL `noise(p)` / `smoothNoise(p)`.
@@ -185,6 +196,22 @@ impl Lattice {
         corner_hash(self.mode, self.key, ix, iy)
     }
 
+    /// Prepares `row` for lookups at `y`: the y blend of every tabulated column, done once
+    /// (the buffers are reused from row to row).
+    pub fn row(&self, y: f32, row: &mut LatticeRow) {
+        let fy = floor(y);
+        let iy = fy as i32;
+        let uy = smooth(y - fy);
+        row.iy = iy;
+        row.uy = uy;
+        row.x0 = self.x0;
+        row.values.clear();
+        for ix in self.x0..self.x0 + self.w {
+            row.values
+                .push(lerp(self.corner(ix, iy), self.corner(ix, iy + 1), uy));
+        }
+    }
+
     /// Value noise at `p`, bit-identical to [`value_noise`] with the same mode and key.
     #[inline(always)]
     pub fn noise(&self, p: Vec2) -> f32 {
@@ -198,5 +225,43 @@ impl Lattice {
             self.corner(ix + 1, iy + 1),
             f,
         )
+    }
+}
+
+/// One row (constant y) of a [`Lattice`] with the y blend of each column done, so that a
+/// lookup costs one `floor`, two loads and one blend. Bit-identical to [`Lattice::noise`].
+#[derive(Clone, Debug, Default)]
+pub struct LatticeRow {
+    x0: i32,
+    iy: i32,
+    uy: f32,
+    values: Vec<f32>,
+}
+
+impl LatticeRow {
+    /// Value noise at `(x, y)` for the `y` this row was prepared for.
+    #[inline(always)]
+    pub fn noise(&self, lattice: &Lattice, x: f32) -> f32 {
+        let fx = floor(x);
+        let ix = fx as i32;
+        let k = ix.wrapping_sub(self.x0) as u32 as usize;
+        let (a, b) = match self.values.get(k..k.wrapping_add(2)) {
+            Some(&[a, b]) => (a, b),
+            _ => self.outside(lattice, ix),
+        };
+        lerp(a, b, smooth(x - fx))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn outside(&self, lattice: &Lattice, ix: i32) -> (f32, f32) {
+        let col = |ix| {
+            lerp(
+                lattice.corner(ix, self.iy),
+                lattice.corner(ix, self.iy + 1),
+                self.uy,
+            )
+        };
+        (col(ix), col(ix + 1))
     }
 }

@@ -6,7 +6,7 @@
 //! which returns the same bits as hashing directly but costs no `sin`.
 
 use crate::math::sin_cos_small;
-use crate::noise::{HashMode, Lattice, VERTEX_HASH};
+use crate::noise::{HashMode, Lattice, LatticeRow, VERTEX_HASH};
 use crate::scene::Scene;
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
@@ -68,6 +68,45 @@ impl VertexNoise {
             chop1: site(0.12, 0.0),
             chop2: site(0.18, 0.0),
         }
+    }
+}
+
+/// The row-constant part of every `smoothNoise` site for one value of `p.z` (see
+/// [`LatticeRow`]): grid vertices of one row share it, so the vertex stage builds it once per
+/// row. Lookups through it are bit-identical to the tables themselves.
+#[derive(Clone, Debug, Default)]
+pub struct RowNoise {
+    z: Option<f32>,
+    s: LatticeRow,
+    lambda: Vec<LatticeRow>,
+    angle: Vec<LatticeRow>,
+    amp: Vec<LatticeRow>,
+    steep: LatticeRow,
+    chop1: LatticeRow,
+    chop2: LatticeRow,
+}
+
+impl RowNoise {
+    /// Makes the rows ready for positions with this `z` (no work if they already are).
+    pub fn prepare(&mut self, n: &VertexNoise, z: f32) {
+        if self.z == Some(z) {
+            return;
+        }
+        self.z = Some(z);
+        let waves = n.lambda.len();
+        self.lambda.resize_with(waves, Default::default);
+        self.angle.resize_with(waves, Default::default);
+        self.amp.resize_with(waves, Default::default);
+        n.s.row(z * 0.003, &mut self.s);
+        for i in 0..waves {
+            let fi = i as f32;
+            n.lambda[i].row(z * 0.005 + 10.0 * fi, &mut self.lambda[i]);
+            n.angle[i].row(z * 0.008 + fi, &mut self.angle[i]);
+            n.amp[i].row(z * 0.006 + 5.0 * fi, &mut self.amp[i]);
+        }
+        n.steep.row(z * 0.008, &mut self.steep);
+        n.chop1.row(z * 0.12, &mut self.chop1);
+        n.chop2.row(z * 0.18, &mut self.chop2);
     }
 }
 
@@ -139,25 +178,36 @@ impl OceanVaryings {
 
 /// The displaced world position and world normal of stage 2.
 pub fn displace(u: &OceanVertexUniforms, p: Vec3) -> (Vec3, Vec3) {
+    let mut rows = RowNoise::default();
+    displace_in_row(u, &mut rows, p)
+}
+
+/// [`displace`] with row state that is reused while consecutive vertices share `p.z`.
+pub fn displace_in_row(u: &OceanVertexUniforms, rows: &mut RowNoise, p: Vec3) -> (Vec3, Vec3) {
     let t = u.time;
-    let xz = Vec2::new(p.x, p.z);
     let nz = &u.noise;
-    let s = nz.s.noise(xz * 0.003);
-    let steep = 0.15 + 0.1 * nz.steep.noise(xz * 0.008);
+    rows.prepare(nz, p.z);
+    let r = &*rows;
+    let x = p.x;
+    // smoothNoise(p.xz * scale + offset) at this row: the x coordinate is all that varies.
+    let s = r.s.noise(&nz.s, x * 0.003);
+    let steep = 0.15 + 0.1 * r.steep.noise(&nz.steep, x * 0.008);
+    let xz = Vec2::new(p.x, p.z);
     let mut out = p;
     let mut tangent = Vec3::X;
     let mut binormal = Vec3::Z;
     for (i, w) in u.waves.iter().enumerate() {
         let fi = i as f32;
-        let lambda = w.wavelength * (0.85 + 0.3 * nz.lambda[i].noise(xz * 0.005 + 10.0 * fi));
+        let lambda =
+            w.wavelength * (0.85 + 0.3 * r.lambda[i].noise(&nz.lambda[i], x * 0.005 + 10.0 * fi));
         let k = TAU / lambda;
         let speed = w.speed * (0.95 + 0.1 * s);
         let phase = nz.phase.noise(Vec2::new(0.1 * fi, s)) * TAU;
-        let angle = nz.angle[i].noise(xz * 0.008 + fi) * 0.15;
+        let angle = r.angle[i].noise(&nz.angle[i], x * 0.008 + fi) * 0.15;
         let (sa, ca) = sin_cos_small(angle);
         let d = w.direction;
         let dir = Vec2::new(d.x * ca - d.y * sa, d.x * sa + d.y * ca).normalize();
-        let a = w.amplitude * (0.9 + 0.2 * nz.amp[i].noise(xz * 0.006 + 5.0 * fi));
+        let a = w.amplitude * (0.9 + 0.2 * r.amp[i].noise(&nz.amp[i], x * 0.006 + 5.0 * fi));
         let theta = k * dir.dot(xz) - speed * t + phase;
         let q = steep / (k * a * 5.0);
         let (sn, cs) = theta.sin_cos();
@@ -178,17 +228,22 @@ pub fn displace(u: &OceanVertexUniforms, p: Vec3) -> (Vec3, Vec3) {
     }
     if u.chop != 0.0 {
         let wv = 0.85 * p.x + 0.52 * p.z;
-        let chop = 0.4 * (0.2 * wv - 14.0 * t + nz.chop1.noise(xz * 0.12)).sin()
-            + 0.2 * (0.35 * wv - 18.0 * t + nz.chop2.noise(xz * 0.18)).sin()
+        let chop = 0.4 * (0.2 * wv - 14.0 * t + r.chop1.noise(&nz.chop1, x * 0.12)).sin()
+            + 0.2 * (0.35 * wv - 18.0 * t + r.chop2.noise(&nz.chop2, x * 0.18)).sin()
             + 0.1 * (0.5 * (0.9 * p.x + 0.5 * p.z) - 22.0 * t).sin();
         out.y += u.chop * chop;
     }
     (out, binormal.cross(tangent).normalize())
 }
 
-/// ocean.vert `main`: clip position and varyings of stage-1 position `p`.
-pub fn ocean_vertex(u: &OceanVertexUniforms, p: Vec3) -> (Vec4, OceanVaryings) {
-    let (world, normal) = displace(u, p);
+/// ocean.vert `main`: clip position and varyings of stage-1 position `p`; `rows` carries
+/// the per-row noise from one call to the next (any state is correct, matching rows are fast).
+pub fn ocean_vertex(
+    u: &OceanVertexUniforms,
+    rows: &mut RowNoise,
+    p: Vec3,
+) -> (Vec4, OceanVaryings) {
+    let (world, normal) = displace_in_row(u, rows, p);
     let view_pos = u.view.transform_point3(world);
     let clip = u.proj * view_pos.extend(1.0);
     (
