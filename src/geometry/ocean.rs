@@ -65,9 +65,12 @@ impl OceanGrid {
     /// Triangle `t` (cell-major: two per cell, cells row by row) as vertex indices.
     #[inline]
     pub fn triangle(&self, t: usize) -> [u32; 3] {
-        let cells = self.n as usize - 1;
+        // 32-bit division: at most 2 * 8191^2 < 2^31 triangles, and it is far cheaper than
+        // a 64-bit one on x86-64.
+        let t = t as u32;
+        let cells = self.n - 1;
         let cell = t / 2;
-        let (cx, cz) = ((cell % cells) as u32, (cell / cells) as u32);
+        let (cz, cx) = (cell / cells, cell % cells);
         let i = cz * self.n + cx;
         let n = self.n;
         if t.is_multiple_of(2) {

@@ -67,6 +67,7 @@ fn raster_tile(
             continue;
         }
         let edges = s.edges_from(bx0, by0);
+        let plane = s.depth_plane();
         let mut row = edges.map(|e| e.origin);
         for py in by0..=by1 {
             let mut e = row;
@@ -74,7 +75,7 @@ fn raster_tile(
             for px in bx0..=bx1 {
                 if s.inside(e) {
                     vis.counters.fragments += 1;
-                    let z = s.depth(e);
+                    let z = plane.depth(e);
                     let i = base + (px as u32 - x0) as usize;
                     if z < vis.depth[i] {
                         vis.depth[i] = z;

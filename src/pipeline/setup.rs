@@ -35,8 +35,7 @@ pub struct Setup {
     /// Fill rule per edge: a sample is inside edge `k` when its edge value is `>= min_edge[k]`
     /// (0 for top and left edges, 1 otherwise, so samples exactly on other edges are out).
     pub min_edge: [i64; 3],
-    /// Depth plane: `z = z[0] + e1 * dz[0] + e2 * dz[1]` from edge values `e1`, `e2`.
-    dz: [f64; 2],
+
     /// Inclusive pixel bounds of the samples the triangle may cover, clamped to the target.
     pub min_x: i32,
     pub min_y: i32,
@@ -53,6 +52,22 @@ pub struct Edge {
     /// Change per pixel step in x and in y.
     pub step_x: i64,
     pub step_y: i64,
+}
+
+/// Window depth as a function of the edge values: `z = z0 + e1 * dz1 + e2 * dz2`.
+#[derive(Clone, Copy, Debug)]
+pub struct DepthPlane {
+    z0: f64,
+    dz1: f64,
+    dz2: f64,
+}
+
+impl DepthPlane {
+    /// Window depth from the three (unbiased) edge values at a sample.
+    #[inline(always)]
+    pub fn depth(&self, e: [i64; 3]) -> f32 {
+        (self.z0 + e[1] as f64 * self.dz1 + e[2] as f64 * self.dz2) as f32
+    }
 }
 
 /// Why setup produced no triangle.
@@ -123,7 +138,6 @@ impl Setup {
         if min_x > max_x || min_y > max_y {
             return Err(Reject::NoSample);
         }
-        let inv_area = 1.0 / area as f64;
         let mut s = Setup {
             x,
             y,
@@ -132,10 +146,6 @@ impl Setup {
             order,
             area,
             min_edge: [0; 3],
-            dz: [
-                (z[1] - z[0]) as f64 * inv_area,
-                (z[2] - z[0]) as f64 * inv_area,
-            ],
             min_x: min_x as i32,
             min_y: min_y as i32,
             max_x: max_x as i32,
@@ -198,10 +208,14 @@ impl Setup {
         (0..3).all(|k| self.edge_at(k, sx, sy) + self.bias(k) >= 0)
     }
 
-    /// Window depth from the three (unbiased) edge values at a sample.
-    #[inline(always)]
-    pub fn depth(&self, e: [i64; 3]) -> f32 {
-        (self.z[0] as f64 + e[1] as f64 * self.dz[0] + e[2] as f64 * self.dz[1]) as f32
+    /// The depth plane, for the rasterizer (setup itself and shading do not need it).
+    pub fn depth_plane(&self) -> DepthPlane {
+        let inv_area = 1.0 / self.area as f64;
+        DepthPlane {
+            z0: self.z[0] as f64,
+            dz1: (self.z[1] - self.z[0]) as f64 * inv_area,
+            dz2: (self.z[2] - self.z[0]) as f64 * inv_area,
+        }
     }
 
     /// Perspective-correct weights of the three corners at screen point `(sx, sy)` in pixels
