@@ -96,12 +96,12 @@ fn run_render(a: RenderArgs) -> Result<(), Error> {
     let s = &frame.stats;
     if a.stats {
         let total = start.elapsed();
-        eprintln!("stage          ms");
+        eprintln!("stage              ms");
         for (name, d) in &s.times.stages {
-            eprintln!("{name:<12} {:>7.1}", d.as_secs_f64() * 1e3);
+            eprintln!("{name:<14} {:>7.1}", d.as_secs_f64() * 1e3);
         }
-        eprintln!("{:<12} {:>7.1}", "encode", encode.as_secs_f64() * 1e3);
-        eprintln!("{:<12} {:>7.1}", "total", total.as_secs_f64() * 1e3);
+        eprintln!("{:<14} {:>7.1}", "encode", encode.as_secs_f64() * 1e3);
+        eprintln!("{:<14} {:>7.1}", "total", total.as_secs_f64() * 1e3);
         let c = &s.counters;
         eprintln!(
             "vertices: {} shaded, {} culled\n\

@@ -56,7 +56,7 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
 
     let (lo, hi) = grid.extent();
     let ocean_u = OceanVertexUniforms::new(scene, camera.view, camera.proj, lo, hi);
-    let ocean_vb = timed(&mut times, "vertex", || {
+    let ocean_vb = timed(&mut times, "vertex:ocean", || {
         pipeline::vertex::run_with(
             grid.vertex_count(),
             OceanVaryings::COUNT,
@@ -77,7 +77,7 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
         proj: camera.proj,
         normal_matrix: Mat3::from_mat4(camera.view),
     };
-    let cloud_vb = timed(&mut times, "vertex", || {
+    let cloud_vb = timed(&mut times, "vertex:clouds", || {
         pipeline::vertex::run(clouds.vertex_count(), CloudVaryings::COUNT, |i, out| {
             let (p, nrm) = clouds.vertex(i);
             let (clip, v) = cloud_vertex(&cloud_u, p, nrm);
