@@ -21,6 +21,7 @@
 
 pub mod error;
 pub mod geometry;
+pub mod lane;
 pub mod math;
 pub mod noise;
 pub mod output;

@@ -2,7 +2,9 @@
 //! This is the only module that knows both the scene's contents and the pipeline.
 
 use crate::geometry::{BlockMask, Camera, CloudMesh, OceanGrid};
+use crate::lane::{Lane, F8};
 use crate::output::{wireframe, WireLayer};
+use crate::pipeline::VertexBuffer;
 use crate::pipeline::{self, timed, Counters, Draw, StageTimes};
 use crate::scene::Scene;
 use crate::shaders::background::{background, BackgroundUniforms};
@@ -10,9 +12,11 @@ use crate::shaders::cloud::{
     cloud_vertex, CloudFragmentUniforms, CloudVaryings, CloudVertexUniforms,
 };
 use crate::shaders::ocean_fragment::OceanFragmentUniforms;
-use crate::shaders::ocean_vertex::{ocean_vertex, OceanVaryings, OceanVertexUniforms, RowNoise};
+use crate::shaders::ocean_vertex::{
+    ocean_vertex_lanes, OceanVaryings, OceanVertexUniforms, RowNoise,
+};
 use crate::{Error, Image};
-use glam::Mat3;
+use glam::{Mat3, Vec4};
 
 /// What to draw.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -57,20 +61,7 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
     let (lo, hi) = grid.extent();
     let ocean_u = OceanVertexUniforms::new(scene, camera.view, camera.proj, lo, hi);
     let ocean_vb = timed(&mut times, "vertex:ocean", || {
-        pipeline::vertex::run_with(
-            grid.vertex_count(),
-            OceanVaryings::COUNT,
-            RowNoise::default,
-            |rows, i, out| {
-                let (x, z) = (i as u32 % n, i as u32 / n);
-                if !mask.vertex_needed(x, z, n) {
-                    return None;
-                }
-                let (clip, v) = ocean_vertex(&ocean_u, rows, grid.position(x, z));
-                v.write(out);
-                Some(clip)
-            },
-        )
+        ocean_vertex_stage(&ocean_u, &grid, &mask)
     });
     let cloud_u = CloudVertexUniforms {
         view: camera.view,
@@ -163,6 +154,52 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
             times,
         },
     })
+}
+
+/// The ocean's vertex stage: each grid row in groups of [`F8`] lanes (the row's last group
+/// repeats its final vertex in the spare lanes); vertices that culling does not need are
+/// left NaN.
+fn ocean_vertex_stage(u: &OceanVertexUniforms, grid: &OceanGrid, mask: &BlockMask) -> VertexBuffer {
+    let n = grid.n;
+    let lanes = F8::LANES as u32;
+    pipeline::vertex::run_blocks(
+        grid.vertex_count(),
+        n as usize,
+        OceanVaryings::COUNT,
+        RowNoise::default,
+        |rows, start, clip, var| {
+            let z = (start / n as usize) as u32;
+            let stride = OceanVaryings::COUNT;
+            for x0 in (0..n).step_by(lanes as usize) {
+                let count = lanes.min(n - x0);
+                let needed: [bool; 8] = std::array::from_fn(|k| {
+                    (k as u32) < count && mask.vertex_needed(x0 + k as u32, z, n)
+                });
+                if !needed.iter().any(|&b| b) {
+                    clip[x0 as usize..(x0 + count) as usize].fill(Vec4::NAN);
+                    continue;
+                }
+                let col = |k: usize| (x0 + k as u32).min(n - 1);
+                let xs = F8::new(std::array::from_fn(|k| grid.coord(col(k))));
+                let ys = F8::new(std::array::from_fn(|k| {
+                    grid.heights[(z * n + col(k)) as usize]
+                }));
+                let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.coord(z));
+                let (c, v) = (c.map(F8::to_array), v.map(F8::to_array));
+                for k in 0..count as usize {
+                    let i = x0 as usize + k;
+                    if !needed[k] {
+                        clip[i] = Vec4::NAN;
+                        continue;
+                    }
+                    clip[i] = Vec4::new(c[0][k], c[1][k], c[2][k], c[3][k]);
+                    for (j, comp) in v.iter().enumerate() {
+                        var[i * stride + j] = comp[k];
+                    }
+                }
+            }
+        },
+    )
 }
 
 /// Runs `f` on a rayon pool of `threads` workers (`None`: rayon's default).

@@ -272,3 +272,33 @@ fn row_state_does_not_change_the_vertex() {
         );
     }
 }
+
+#[test]
+fn eight_lanes_agree_with_one_lane() {
+    // The vertex stage runs ocean.vert on 8 lanes (vector sin/cos); one lane uses libm. Both
+    // are the same formula: positions agree to 1e-3 units, normals to 1e-5.
+    use stormsea::lane::{Lane, F8};
+    use stormsea::shaders::ocean_vertex::{displace_lanes, RowNoise};
+    for preset in [Preset::Storm, Preset::Original] {
+        let u = OceanVertexUniforms::new(
+            &preset.scene(),
+            Mat4::IDENTITY,
+            Mat4::IDENTITY,
+            -1000.0,
+            1000.0,
+        );
+        let mut rows = RowNoise::default();
+        for z in [-1000.0f32, -3.3, 0.0, 512.7, 999.0] {
+            let xs: [f32; 8] = std::array::from_fn(|k| -900.0 + 231.7 * k as f32);
+            let ys: [f32; 8] = std::array::from_fn(|k| -20.0 + 5.5 * k as f32);
+            let (p8, n8) = displace_lanes(&u, &mut rows, F8::new(xs), F8::new(ys), z);
+            for k in 0..F8::LANES {
+                let (p, n) = displace(&u, Vec3::new(xs[k], ys[k], z));
+                let got = Vec3::new(p8.x.to_array()[k], p8.y.to_array()[k], p8.z.to_array()[k]);
+                let gn = Vec3::new(n8.x.to_array()[k], n8.y.to_array()[k], n8.z.to_array()[k]);
+                close3(got, p, 1e-3);
+                close3(gn, n, 1e-5);
+            }
+        }
+    }
+}

@@ -9,6 +9,7 @@
 //! frame over the range a call site can reach; a table lookup returns exactly the value the
 //! direct formula gives (the `table_matches_direct` test holds it to bit equality).
 
+use crate::lane::Lane;
 use crate::math::floor;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -242,14 +243,24 @@ impl LatticeRow {
     /// Value noise at `(x, y)` for the `y` this row was prepared for.
     #[inline(always)]
     pub fn noise(&self, lattice: &Lattice, x: f32) -> f32 {
-        let fx = floor(x);
-        let ix = fx as i32;
-        let k = ix.wrapping_sub(self.x0) as u32 as usize;
-        let (a, b) = match self.values.get(k..k.wrapping_add(2)) {
-            Some(&[a, b]) => (a, b),
-            _ => self.outside(lattice, ix),
-        };
-        lerp(a, b, smooth(x - fx))
+        self.noise_lanes(lattice, x)
+    }
+
+    /// [`LatticeRow::noise`] for every lane of `x` (the same operations lane by lane).
+    #[inline(always)]
+    pub fn noise_lanes<L: Lane>(&self, lattice: &Lattice, x: L) -> L {
+        let fx = x.floor();
+        let (a, b) = fx.map2(|f| {
+            let ix = f as i32;
+            let k = ix.wrapping_sub(self.x0) as u32 as usize;
+            match self.values.get(k..k.wrapping_add(2)) {
+                Some(&[a, b]) => (a, b),
+                _ => self.outside(lattice, ix),
+            }
+        });
+        let t = x - fx;
+        let u = t * t * (L::splat(3.0) - L::splat(2.0) * t);
+        a + (b - a) * u
     }
 
     #[cold]

@@ -77,3 +77,36 @@ where
         stride,
     }
 }
+
+/// Shades vertices in blocks of `block` consecutive vertices (the last may be shorter): the
+/// shader gets the first index and the block's clip positions and varyings to fill, so it
+/// can shade several vertices at once. Blocks run in parallel with a fresh `init()` each
+/// worker chunk; a shader marks a culled vertex by writing a NaN clip position.
+pub fn run_blocks<S, I, F>(
+    count: usize,
+    block: usize,
+    stride: usize,
+    init: I,
+    shader: F,
+) -> VertexBuffer
+where
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, usize, &mut [Vec4], &mut [f32]) + Sync,
+{
+    assert!(stride <= MAX_VARYINGS, "at most {MAX_VARYINGS} varyings");
+    let block = block.max(1);
+    let mut clip = vec![Vec4::ZERO; count];
+    let mut varyings = vec![0.0f32; count * stride];
+    let st = stride.max(1);
+    clip.par_chunks_mut(block)
+        .zip(varyings.par_chunks_mut(block * st))
+        .enumerate()
+        .for_each_init(&init, |state, (b, (clip, var))| {
+            shader(state, b * block, clip, &mut var[..clip.len() * stride]);
+        });
+    VertexBuffer {
+        clip,
+        varyings,
+        stride,
+    }
+}

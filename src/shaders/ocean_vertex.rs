@@ -5,7 +5,7 @@
 //! Every `smoothNoise` call site gets its own [`Lattice`] over the range the grid can reach,
 //! which returns the same bits as hashing directly but costs no `sin`.
 
-use crate::math::sin_cos_small;
+use crate::lane::{sin_cos_poly, Lane, V2, V3};
 use crate::noise::{HashMode, Lattice, LatticeRow, VERTEX_HASH};
 use crate::scene::Scene;
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
@@ -184,54 +184,74 @@ pub fn displace(u: &OceanVertexUniforms, p: Vec3) -> (Vec3, Vec3) {
 
 /// [`displace`] with row state that is reused while consecutive vertices share `p.z`.
 pub fn displace_in_row(u: &OceanVertexUniforms, rows: &mut RowNoise, p: Vec3) -> (Vec3, Vec3) {
+    let (o, n) = displace_lanes(u, rows, p.x, p.y, p.z);
+    (Vec3::new(o.x, o.y, o.z), Vec3::new(n.x, n.y, n.z))
+}
+
+/// Stage 2 for `L::LANES` vertices of one grid row (rest `x` per lane, stage-1 height `y`
+/// per lane, the row's `z`): displaced world position and world normal. This is the one
+/// copy of ocean.vert's formula; [`displace`] runs it on one lane.
+#[inline(always)]
+pub fn displace_lanes<L: Lane>(
+    u: &OceanVertexUniforms,
+    rows: &mut RowNoise,
+    x: L,
+    y: L,
+    z: f32,
+) -> (V3<L>, V3<L>) {
+    let c = L::splat;
     let t = u.time;
     let nz = &u.noise;
-    rows.prepare(nz, p.z);
+    rows.prepare(nz, z);
     let r = &*rows;
-    let x = p.x;
-    // smoothNoise(p.xz * scale + offset) at this row: the x coordinate is all that varies.
-    let s = r.s.noise(&nz.s, x * 0.003);
-    let steep = 0.15 + 0.1 * r.steep.noise(&nz.steep, x * 0.008);
-    let xz = Vec2::new(p.x, p.z);
-    let mut out = p;
-    let mut tangent = Vec3::X;
-    let mut binormal = Vec3::Z;
+    let zl = c(z);
+    // smoothNoise(p.xz * scale + offset) at this row: only the x coordinate varies.
+    let s = r.s.noise_lanes(&nz.s, x * c(0.003));
+    let steep = c(0.15) + c(0.1) * r.steep.noise_lanes(&nz.steep, x * c(0.008));
+    let mut out = V3::new(x, y, zl);
+    let mut tangent = V3::new(c(1.0), c(0.0), c(0.0));
+    let mut binormal = V3::new(c(0.0), c(0.0), c(1.0));
     for (i, w) in u.waves.iter().enumerate() {
         let fi = i as f32;
-        let lambda =
-            w.wavelength * (0.85 + 0.3 * r.lambda[i].noise(&nz.lambda[i], x * 0.005 + 10.0 * fi));
-        let k = TAU / lambda;
-        let speed = w.speed * (0.95 + 0.1 * s);
-        let phase = nz.phase.noise(Vec2::new(0.1 * fi, s)) * TAU;
-        let angle = r.angle[i].noise(&nz.angle[i], x * 0.008 + fi) * 0.15;
-        let (sa, ca) = sin_cos_small(angle);
-        let d = w.direction;
-        let dir = Vec2::new(d.x * ca - d.y * sa, d.x * sa + d.y * ca).normalize();
-        let a = w.amplitude * (0.9 + 0.2 * r.amp[i].noise(&nz.amp[i], x * 0.006 + 5.0 * fi));
-        let theta = k * dir.dot(xz) - speed * t + phase;
-        let q = steep / (k * a * 5.0);
+        let nl = r.lambda[i].noise_lanes(&nz.lambda[i], x * c(0.005) + c(10.0 * fi));
+        let lambda = c(w.wavelength) * (c(0.85) + c(0.3) * nl);
+        let k = c(TAU) / lambda;
+        let speed = c(w.speed) * (c(0.95) + c(0.1) * s);
+        let phase = s.map(|sv| nz.phase.noise(Vec2::new(0.1 * fi, sv))) * c(TAU);
+        let angle = r.angle[i].noise_lanes(&nz.angle[i], x * c(0.008) + c(fi)) * c(0.15);
+        let (sa, ca) = sin_cos_poly(angle);
+        let (dx, dy) = (c(w.direction.x), c(w.direction.y));
+        let dir = V2::new(dx * ca - dy * sa, dx * sa + dy * ca).normalize();
+        let na = r.amp[i].noise_lanes(&nz.amp[i], x * c(0.006) + c(5.0 * fi));
+        let a = c(w.amplitude) * (c(0.9) + c(0.2) * na);
+        let theta = k * dir.dot(V2::new(x, zl)) - speed * c(t) + phase;
+        let q = steep / (k * a * c(5.0));
         let (sn, cs) = theta.sin_cos();
-        out.x += q * a * dir.x * cs;
-        out.z += q * a * dir.y * cs;
-        out.y += a * sn;
+        out.x = out.x + q * a * dir.x * cs;
+        out.z = out.z + q * a * dir.y * cs;
+        out.y = out.y + a * sn;
         let wa = k * a;
-        tangent += Vec3::new(
-            -q * dir.x * dir.x * wa * sn,
-            dir.x * wa * cs,
-            -q * dir.x * dir.y * wa * sn,
-        );
-        binormal += Vec3::new(
-            -q * dir.x * dir.y * wa * sn,
-            dir.y * wa * cs,
-            -q * dir.y * dir.y * wa * sn,
-        );
+        tangent = tangent
+            + V3::new(
+                -q * dir.x * dir.x * wa * sn,
+                dir.x * wa * cs,
+                -q * dir.x * dir.y * wa * sn,
+            );
+        binormal = binormal
+            + V3::new(
+                -q * dir.x * dir.y * wa * sn,
+                dir.y * wa * cs,
+                -q * dir.y * dir.y * wa * sn,
+            );
     }
     if u.chop != 0.0 {
-        let wv = 0.85 * p.x + 0.52 * p.z;
-        let chop = 0.4 * (0.2 * wv - 14.0 * t + r.chop1.noise(&nz.chop1, x * 0.12)).sin()
-            + 0.2 * (0.35 * wv - 18.0 * t + r.chop2.noise(&nz.chop2, x * 0.18)).sin()
-            + 0.1 * (0.5 * (0.9 * p.x + 0.5 * p.z) - 22.0 * t).sin();
-        out.y += u.chop * chop;
+        let wv = c(0.85) * x + c(0.52 * z);
+        let n1 = r.chop1.noise_lanes(&nz.chop1, x * c(0.12));
+        let n2 = r.chop2.noise_lanes(&nz.chop2, x * c(0.18));
+        let chop = c(0.4) * (c(0.2) * wv - c(14.0 * t) + n1).sin()
+            + c(0.2) * (c(0.35) * wv - c(18.0 * t) + n2).sin()
+            + c(0.1) * (c(0.5) * (c(0.9) * x + c(0.5 * z)) - c(22.0 * t)).sin();
+        out.y = out.y + c(u.chop) * chop;
     }
     (out, binormal.cross(tangent).normalize())
 }
@@ -243,15 +263,66 @@ pub fn ocean_vertex(
     rows: &mut RowNoise,
     p: Vec3,
 ) -> (Vec4, OceanVaryings) {
-    let (world, normal) = displace_in_row(u, rows, p);
-    let view_pos = u.view.transform_point3(world);
-    let clip = u.proj * view_pos.extend(1.0);
+    let (clip, v) = ocean_vertex_lanes(u, rows, p.x, p.y, p.z);
+    (
+        Vec4::new(clip[0], clip[1], clip[2], clip[3]),
+        OceanVaryings {
+            view_pos: Vec3::new(v[0], v[1], v[2]),
+            view_normal: Vec3::new(v[3], v[4], v[5]),
+            wave_height: v[6],
+        },
+    )
+}
+
+/// ocean.vert `main` for `L::LANES` vertices of one row: clip position and the
+/// [`OceanVaryings`] in their slice order (view position, view normal, wave height).
+#[inline(always)]
+pub fn ocean_vertex_lanes<L: Lane>(
+    u: &OceanVertexUniforms,
+    rows: &mut RowNoise,
+    x: L,
+    y: L,
+    z: f32,
+) -> ([L; 4], [L; OceanVaryings::COUNT]) {
+    let (world, normal) = displace_lanes(u, rows, x, y, z);
+    let view_pos = transform_point(&u.view, world);
+    let clip = project(&u.proj, view_pos);
+    let n = mul3(&u.normal_matrix, normal);
     (
         clip,
-        OceanVaryings {
-            view_pos,
-            view_normal: u.normal_matrix * normal,
-            wave_height: world.y,
-        },
+        [view_pos.x, view_pos.y, view_pos.z, n.x, n.y, n.z, world.y],
+    )
+}
+
+/// `m * vec4(p, 1)`, keeping xyz (an affine view matrix).
+#[inline(always)]
+fn transform_point<L: Lane>(m: &Mat4, p: V3<L>) -> V3<L> {
+    let c = |v: Vec4| V3::new(L::splat(v.x), L::splat(v.y), L::splat(v.z));
+    let (c0, c1, c2, c3) = (c(m.x_axis), c(m.y_axis), c(m.z_axis), c(m.w_axis));
+    V3::new(
+        c0.x * p.x + c1.x * p.y + c2.x * p.z + c3.x,
+        c0.y * p.x + c1.y * p.y + c2.y * p.z + c3.y,
+        c0.z * p.x + c1.z * p.y + c2.z * p.z + c3.z,
+    )
+}
+
+/// `m * vec4(p, 1)`, all four components.
+#[inline(always)]
+fn project<L: Lane>(m: &Mat4, p: V3<L>) -> [L; 4] {
+    let cols = [m.x_axis, m.y_axis, m.z_axis, m.w_axis];
+    std::array::from_fn(|r| {
+        let e = |c: usize| L::splat(cols[c][r]);
+        e(0) * p.x + e(1) * p.y + e(2) * p.z + e(3)
+    })
+}
+
+#[inline(always)]
+fn mul3<L: Lane>(m: &Mat3, v: V3<L>) -> V3<L> {
+    let c = |a: Vec3| V3::<L>::splat(a);
+    let (a, b, d) = (c(m.x_axis), c(m.y_axis), c(m.z_axis));
+    V3::new(
+        a.x * v.x + b.x * v.y + d.x * v.z,
+        a.y * v.x + b.y * v.y + d.y * v.z,
+        a.z * v.x + b.z * v.y + d.z * v.z,
     )
 }

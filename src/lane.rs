@@ -1,0 +1,229 @@
+//! Lanes: the float operations the shaders need, for one value ([`f32`]) or eight at once
+//! ([`F8`], `wide::f32x8`: SSE2 on baseline x86-64, NEON on aarch64, AVX where the build
+//! enables it). A shader written over [`Lane`] is one formula that runs either way; the
+//! vertex stage runs the ocean eight vertices at a time.
+//!
+//! The two implementations round differently only in `sin`/`cos` (libm for `f32`, Agner Fog's
+//! vector polynomials for `F8`, both within about 2 ulp), so a frame uses one of them
+//! throughout and stays deterministic.
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+use wide::f32x8;
+
+/// Eight `f32` lanes.
+pub type F8 = f32x8;
+
+/// The float operations of the shaders, lane by lane.
+pub trait Lane:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    const LANES: usize;
+    fn splat(v: f32) -> Self;
+    fn sqrt(self) -> Self;
+    fn sin_cos(self) -> (Self, Self);
+    fn sin(self) -> Self {
+        self.sin_cos().0
+    }
+    /// `floor` for `|x| < 2^31` (larger values are not used by the shaders).
+    fn floor(self) -> Self;
+    fn abs(self) -> Self;
+    /// Applies `f` to every lane.
+    fn map(self, f: impl FnMut(f32) -> f32) -> Self;
+    /// Applies `f` to every lane, building two lane values from its pairs.
+    fn map2(self, f: impl FnMut(f32) -> (f32, f32)) -> (Self, Self);
+}
+
+impl Lane for f32 {
+    const LANES: usize = 1;
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f32::sqrt(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        f32::sin_cos(self)
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        crate::math::floor(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn map(self, mut f: impl FnMut(f32) -> f32) -> Self {
+        f(self)
+    }
+    #[inline(always)]
+    fn map2(self, mut f: impl FnMut(f32) -> (f32, f32)) -> (Self, Self) {
+        f(self)
+    }
+}
+
+impl Lane for F8 {
+    const LANES: usize = 8;
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        f32x8::splat(v)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f32x8::sqrt(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        f32x8::sin_cos(self)
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        // wide's floor calls libm per lane without SSE4.1; truncate and step down instead.
+        let t = self.trunc_int().round_float();
+        t - (self.simd_lt(t) & f32x8::splat(1.0))
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32x8::abs(self)
+    }
+    #[inline(always)]
+    fn map(self, mut f: impl FnMut(f32) -> f32) -> Self {
+        f32x8::new(self.to_array().map(&mut f))
+    }
+    #[inline(always)]
+    fn map2(self, mut f: impl FnMut(f32) -> (f32, f32)) -> (Self, Self) {
+        let v = self.to_array();
+        let mut a = [0.0; 8];
+        let mut b = [0.0; 8];
+        for k in 0..8 {
+            (a[k], b[k]) = f(v[k]);
+        }
+        (f32x8::new(a), f32x8::new(b))
+    }
+}
+
+/// A 2-vector of lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct V2<L> {
+    pub x: L,
+    pub y: L,
+}
+
+/// A 3-vector of lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct V3<L> {
+    pub x: L,
+    pub y: L,
+    pub z: L,
+}
+
+impl<L: Lane> V2<L> {
+    #[inline(always)]
+    pub fn new(x: L, y: L) -> Self {
+        V2 { x, y }
+    }
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> L {
+        self.x * o.x + self.y * o.y
+    }
+    /// GLSL `normalize` (the zero vector is not expected).
+    #[inline(always)]
+    pub fn normalize(self) -> Self {
+        let inv = L::splat(1.0) / self.dot(self).sqrt();
+        V2::new(self.x * inv, self.y * inv)
+    }
+}
+
+impl<L: Lane> V3<L> {
+    #[inline(always)]
+    pub fn new(x: L, y: L, z: L) -> Self {
+        V3 { x, y, z }
+    }
+    #[inline(always)]
+    pub fn splat(v: glam::Vec3) -> Self {
+        V3::new(L::splat(v.x), L::splat(v.y), L::splat(v.z))
+    }
+    #[inline(always)]
+    pub fn cross(self, o: Self) -> Self {
+        V3::new(
+            self.y * o.z - self.z * o.y,
+            self.z * o.x - self.x * o.z,
+            self.x * o.y - self.y * o.x,
+        )
+    }
+    #[inline(always)]
+    pub fn normalize(self) -> Self {
+        let inv = L::splat(1.0) / (self.x * self.x + self.y * self.y + self.z * self.z).sqrt();
+        V3::new(self.x * inv, self.y * inv, self.z * inv)
+    }
+}
+
+impl<L: Lane> Add for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V3::new(self.x + o.x, self.y + o.y, self.z + o.z)
+    }
+}
+
+/// `(sin x, cos x)` for `|x| <= 0.25` by Taylor series to degree 9 / 8: the truncation
+/// error is below 1e-13, far under `f32` rounding. The wave-direction jitter angles of both
+/// displacement stages lie in `[0, 0.2]`.
+#[inline(always)]
+pub fn sin_cos_poly<L: Lane>(x: L) -> (L, L) {
+    let c = L::splat;
+    let x2 = x * x;
+    let s = x
+        * (c(1.0)
+            - x2 / c(6.0)
+                * (c(1.0) - x2 / c(20.0) * (c(1.0) - x2 / c(42.0) * (c(1.0) - x2 / c(72.0)))));
+    let co = c(1.0)
+        - x2 / c(2.0) * (c(1.0) - x2 / c(12.0) * (c(1.0) - x2 / c(30.0) * (c(1.0) - x2 / c(56.0))));
+    (s, co)
+}
+
+/// Lane `k` of a lane value as a scalar.
+#[inline(always)]
+pub fn lane(v: F8, k: usize) -> f32 {
+    v.to_array()[k]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f8_floor_matches_scalar() {
+        let v = [-2.5f32, -2.0, -0.25, 0.0, 0.3, 1.0, 7.99, -1e-7];
+        let f = Lane::floor(F8::new(v)).to_array();
+        for k in 0..8 {
+            assert_eq!(f[k], v[k].floor(), "{}", v[k]);
+        }
+    }
+
+    #[test]
+    fn f8_sin_cos_close_to_libm() {
+        // The displacement's phases reach a few hundred radians.
+        let mut worst = 0.0f32;
+        for i in 0..2000 {
+            let base = -700.0 + i as f32 * 0.7003;
+            let x = F8::new(std::array::from_fn(|k| base + k as f32 * 0.0871));
+            let (s, c) = Lane::sin_cos(x);
+            for k in 0..8 {
+                let xv = x.to_array()[k] as f64;
+                worst = worst
+                    .max((s.to_array()[k] as f64 - xv.sin()).abs() as f32)
+                    .max((c.to_array()[k] as f64 - xv.cos()).abs() as f32);
+            }
+        }
+        assert!(worst < 3e-7, "worst abs error {worst}");
+    }
+}
