@@ -23,7 +23,16 @@ pub trait Lane:
     + Neg<Output = Self>
 {
     const LANES: usize;
+    /// The lanes as an array (`[f32; LANES]`).
+    type Array: Copy + AsRef<[f32]> + AsMut<[f32]>;
+    fn to_array(self) -> Self::Array;
+    fn from_array(a: Self::Array) -> Self;
     fn splat(v: f32) -> Self;
+    fn max(self, o: Self) -> Self;
+    /// Lane by lane: `if self > o { t } else { f }`.
+    fn gt_select(self, o: Self, t: Self, f: Self) -> Self;
+    /// Lane by lane: `if self >= o { t } else { f }`.
+    fn ge_select(self, o: Self, t: Self, f: Self) -> Self;
     fn sqrt(self) -> Self;
     fn sin_cos(self) -> (Self, Self);
     fn sin(self) -> Self {
@@ -40,6 +49,39 @@ pub trait Lane:
 
 impl Lane for f32 {
     const LANES: usize = 1;
+    type Array = [f32; 1];
+    #[inline(always)]
+    fn to_array(self) -> [f32; 1] {
+        [self]
+    }
+    #[inline(always)]
+    fn from_array(a: [f32; 1]) -> Self {
+        a[0]
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        if self > o {
+            self
+        } else {
+            o
+        }
+    }
+    #[inline(always)]
+    fn gt_select(self, o: Self, t: Self, f: Self) -> Self {
+        if self > o {
+            t
+        } else {
+            f
+        }
+    }
+    #[inline(always)]
+    fn ge_select(self, o: Self, t: Self, f: Self) -> Self {
+        if self >= o {
+            t
+        } else {
+            f
+        }
+    }
     #[inline(always)]
     fn splat(v: f32) -> Self {
         v
@@ -72,6 +114,27 @@ impl Lane for f32 {
 
 impl Lane for F8 {
     const LANES: usize = 8;
+    type Array = [f32; 8];
+    #[inline(always)]
+    fn to_array(self) -> [f32; 8] {
+        f32x8::to_array(self)
+    }
+    #[inline(always)]
+    fn from_array(a: [f32; 8]) -> Self {
+        f32x8::new(a)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        f32x8::max(self, o)
+    }
+    #[inline(always)]
+    fn gt_select(self, o: Self, t: Self, f: Self) -> Self {
+        o.simd_lt(self).select(t, f)
+    }
+    #[inline(always)]
+    fn ge_select(self, o: Self, t: Self, f: Self) -> Self {
+        o.simd_le(self).select(t, f)
+    }
     #[inline(always)]
     fn splat(v: f32) -> Self {
         f32x8::splat(v)

@@ -5,8 +5,8 @@
 //! `(i, i+1, i+n)` and `(i+1, i+n+1, i+n)`. Indices are implicit: [`OceanGrid::triangle`]
 //! computes them, so no 25-million-entry buffer exists.
 
-use crate::math::sin_cos_small;
-use crate::noise::{of_noise1, of_noise2, of_noise3};
+use crate::lane::{sin_cos_poly, Lane, F8, V2};
+use crate::noise::{of_noise1, of_noise2_lanes, of_noise3_lanes};
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -101,11 +101,17 @@ impl OceanGrid {
             .par_chunks_mut(n as usize)
             .enumerate()
             .for_each(|(z, row)| {
-                let pz = coords[z];
-                for (x, (h, &px)) in row.iter_mut().zip(&coords).enumerate() {
-                    if needed(x as u32, z as u32) {
-                        *h = stage1.height(px, pz);
+                // Eight columns at a time; the last group repeats its final column.
+                let pz = F8::splat(coords[z]);
+                let last = coords.len() - 1;
+                for x0 in (0..row.len()).step_by(F8::LANES) {
+                    let count = F8::LANES.min(row.len() - x0);
+                    if !(x0..x0 + count).any(|x| needed(x as u32, z as u32)) {
+                        continue;
                     }
+                    let px = F8::new(std::array::from_fn(|k| coords[(x0 + k).min(last)]));
+                    let h = stage1.height_lanes(px, pz).to_array();
+                    row[x0..x0 + count].copy_from_slice(&h[..count]);
                 }
             });
         grid
@@ -145,25 +151,34 @@ impl Stage1 {
 
     /// Stage-1 height at rest position `(x, z)`.
     pub fn height(&self, x: f32, z: f32) -> f32 {
+        self.height_lanes(x, z)
+    }
+
+    /// Stage-1 height for every lane: the one copy of ofApp::gerstnerWave's formula.
+    #[inline(always)]
+    pub fn height_lanes<L: Lane>(&self, x: L, z: L) -> L {
+        let c = L::splat;
         let t = self.t;
         // ofNoise(0.01x, 0.01z) drives both the wavelength and the amplitude jitter.
-        let n1 = of_noise2(0.01 * x, 0.01 * z);
-        let angle = of_noise2(0.02 * x, 0.02 * z) * 0.2;
-        let (sa, ca) = sin_cos_small(angle);
-        let mut y = 0.0;
-        for &(a, lambda, c, d, phase) in &self.waves {
-            let lambda = lambda * (0.9 + 0.6 * n1);
-            let k = TAU / lambda;
-            let dir = Vec2::new(d.x * ca - d.y * sa, d.x * sa + d.y * ca);
-            let a = a * (0.8 + 0.4 * n1);
-            y += a * (k * dir.dot(Vec2::new(x, z)) - c * t + phase).sin();
+        let n1 = of_noise2_lanes(c(0.01) * x, c(0.01) * z);
+        let angle = of_noise2_lanes(c(0.02) * x, c(0.02) * z) * c(0.2);
+        let (sa, ca) = sin_cos_poly(angle);
+        let mut y = c(0.0);
+        for &(a, lambda, speed, d, phase) in &self.waves {
+            let lambda = c(lambda) * (c(0.9) + c(0.6) * n1);
+            let k = c(TAU) / lambda;
+            let (dx, dz) = (c(d.x), c(d.y));
+            let dir = V2::new(dx * ca - dz * sa, dx * sa + dz * ca);
+            let a = c(a) * (c(0.8) + c(0.4) * n1);
+            y = y + a * (k * dir.dot(V2::new(x, z)) - c(speed * t) + c(phase)).sin();
         }
         if self.chop != 0.0 {
-            let amp = 1.0 + 2.0 * of_noise3(0.1 * x, 0.1 * z, 0.5 * t);
-            let lambda_c = 10.0 + 5.0 * of_noise2(0.05 * x, 0.05 * z);
-            y += self.chop * amp * (TAU / lambda_c * (x + z) - 10.0 * t).sin();
+            let amp = c(1.0) + c(2.0) * of_noise3_lanes(c(0.1) * x, c(0.1) * z, c(0.5 * t));
+            let lambda_c = c(10.0) + c(5.0) * of_noise2_lanes(c(0.05) * x, c(0.05) * z);
+            y = y + c(self.chop) * amp * (c(TAU) / lambda_c * (x + z) - c(10.0 * t)).sin();
         }
-        y * (self.height_mod[0] + self.height_mod[1] * of_noise2(0.005 * x, 0.005 * z))
+        let hm = of_noise2_lanes(c(0.005) * x, c(0.005) * z);
+        y * (c(self.height_mod[0]) + c(self.height_mod[1]) * hm)
     }
 }
 

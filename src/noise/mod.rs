@@ -3,7 +3,10 @@
 mod simplex;
 mod value;
 
-pub use simplex::{of_noise1, of_noise2, of_noise3, simplex1, simplex2, simplex3};
+pub use simplex::{
+    of_noise1, of_noise2, of_noise2_lanes, of_noise3, of_noise3_lanes, simplex1, simplex2,
+    simplex2_lanes, simplex3, simplex3_lanes,
+};
 pub use value::{
     corner_hash, fbm, fract, value_noise, HashKey, HashMode, Lattice, LatticeRow, FRAGMENT_HASH,
     VERTEX_HASH,

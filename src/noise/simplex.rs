@@ -4,6 +4,8 @@
 //! Raw noise is scaled by 0.25 (1D), 40 (2D) and 32 (3D), then mapped to `[0, 1]` as
 //! `0.5 + 0.5 * n`. Lattice indices wrap with `& 255`. All arithmetic is `f32`, as in the C++.
 
+use crate::lane::Lane;
+
 /// Ken Perlin's reference permutation ("Improved Noise", 2002), doubled so that
 /// `PERM[i + PERM[j]]` never needs a second wrap.
 static PERM: [u8; 512] = {
@@ -57,7 +59,8 @@ fn grad1(hash: i32, x: f32) -> f32 {
     }
 }
 
-#[inline(always)]
+/// SimplexNoise1234's `grad2`, the oracle for [`GRAD2`].
+#[cfg(test)]
 fn grad2(hash: i32, x: f32, y: f32) -> f32 {
     let h = hash & 7;
     let (u, v) = if h < 4 { (x, y) } else { (y, x) };
@@ -66,7 +69,8 @@ fn grad2(hash: i32, x: f32, y: f32) -> f32 {
     u + v
 }
 
-#[inline(always)]
+/// SimplexNoise1234's `grad3`, the oracle for [`GRAD3`].
+#[cfg(test)]
 fn grad3(hash: i32, x: f32, y: f32, z: f32) -> f32 {
     let h = hash & 15;
     let u = if h < 8 { x } else { y };
@@ -94,95 +98,184 @@ pub fn simplex1(x: f32) -> f32 {
     0.25 * (n0 + n1)
 }
 
+/// `grad2` as gradient vectors: hash `h & 7` gives `(±1, ±2)` or `(±2, ±1)`, so that
+/// `grad2(h, x, y) == g.0 * x + g.1 * y` exactly.
+const GRAD2: [(f32, f32); 8] = {
+    let mut g = [(0.0, 0.0); 8];
+    let mut h = 0;
+    while h < 8 {
+        let su = if h & 1 != 0 { -1.0 } else { 1.0 };
+        let sv = if h & 2 != 0 { -2.0 } else { 2.0 };
+        g[h] = if h < 4 { (su, sv) } else { (sv, su) };
+        h += 1;
+    }
+    g
+};
+
+/// `grad3` as gradient vectors (two of the three components are ±1, one is 0).
+const GRAD3: [(f32, f32, f32); 16] = {
+    let mut g = [(0.0, 0.0, 0.0); 16];
+    let mut h = 0;
+    while h < 16 {
+        let su = if h & 1 != 0 { -1.0 } else { 1.0 };
+        let sv = if h & 2 != 0 { -1.0 } else { 1.0 };
+        // u is x for h < 8, else y; v is y for h < 4, x for h = 12 or 14, else z.
+        let (mut gx, mut gy, mut gz) = (0.0, 0.0, 0.0);
+        if h < 8 {
+            gx = su;
+        } else {
+            gy = su;
+        }
+        if h < 4 {
+            gy = sv;
+        } else if h == 12 || h == 14 {
+            gx = sv;
+        } else {
+            gz = sv;
+        }
+        g[h] = (gx, gy, gz);
+        h += 1;
+    }
+    g
+};
+
 /// Raw 2D simplex noise, roughly in `[-1, 1]`.
 pub fn simplex2(x: f32, y: f32) -> f32 {
+    simplex2_lanes(x, y)
+}
+
+/// [`simplex2`] lane by lane: float work in lanes, permutation lookups per lane.
+#[inline(always)]
+pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
     const F2: f32 = 0.366_025_4; // 0.5 * (sqrt(3) - 1)
     const G2: f32 = 0.211_324_87; // (3 - sqrt(3)) / 6
-    let s = (x + y) * F2;
-    let i = fast_floor(x + s);
-    let j = fast_floor(y + s);
-    let t = (i + j) as f32 * G2;
-    let x0 = x - (i as f32 - t);
-    let y0 = y - (j as f32 - t);
-    let (i1, j1) = if x0 > y0 { (1, 0) } else { (0, 1) };
-    let x1 = x0 - i1 as f32 + G2;
-    let y1 = y0 - j1 as f32 + G2;
-    let x2 = x0 - 1.0 + 2.0 * G2;
-    let y2 = y0 - 1.0 + 2.0 * G2;
-    let ii = i & 255;
-    let jj = j & 255;
-    let corner = |t: f32, h: i32, x: f32, y: f32| {
-        if t < 0.0 {
-            0.0
-        } else {
-            let t = t * t;
-            t * t * grad2(h, x, y)
+    let c = L::splat;
+    let s = (x + y) * c(F2);
+    let i = (x + s).floor();
+    let j = (y + s).floor();
+    let t = (i + j) * c(G2);
+    let x0 = x - (i - t);
+    let y0 = y - (j - t);
+    let i1 = x0.gt_select(y0, c(1.0), c(0.0));
+    let j1 = c(1.0) - i1;
+    let x1 = x0 - i1 + c(G2);
+    let y1 = y0 - j1 + c(G2);
+    let x2 = x0 - c(1.0) + c(2.0 * G2);
+    let y2 = y0 - c(1.0) + c(2.0 * G2);
+    let zero = c(0.0).to_array();
+    let mut gx = [zero; 3];
+    let mut gy = [zero; 3];
+    let (ia, ja, i1a) = (i.to_array(), j.to_array(), i1.to_array());
+    for k in 0..L::LANES {
+        let ii = ia.as_ref()[k] as i32 & 255;
+        let jj = ja.as_ref()[k] as i32 & 255;
+        let o = i1a.as_ref()[k] as i32;
+        let h = [
+            perm(ii + perm(jj)),
+            perm(ii + o + perm(jj + 1 - o)),
+            perm(ii + 1 + perm(jj + 1)),
+        ];
+        for (c, &h) in h.iter().enumerate() {
+            let g = GRAD2[(h & 7) as usize];
+            gx[c].as_mut()[k] = g.0;
+            gy[c].as_mut()[k] = g.1;
         }
+    }
+    let corner = |t: L, n: usize, x: L, y: L| {
+        let t2 = t * t;
+        let v = t2 * t2 * (L::from_array(gx[n]) * x + L::from_array(gy[n]) * y);
+        t.ge_select(c(0.0), v, c(0.0))
     };
-    let n0 = corner(0.5 - x0 * x0 - y0 * y0, perm(ii + perm(jj)), x0, y0);
-    let n1 = corner(
-        0.5 - x1 * x1 - y1 * y1,
-        perm(ii + i1 + perm(jj + j1)),
-        x1,
-        y1,
-    );
-    let n2 = corner(0.5 - x2 * x2 - y2 * y2, perm(ii + 1 + perm(jj + 1)), x2, y2);
-    40.0 * (n0 + n1 + n2)
+    let n0 = corner(c(0.5) - x0 * x0 - y0 * y0, 0, x0, y0);
+    let n1 = corner(c(0.5) - x1 * x1 - y1 * y1, 1, x1, y1);
+    let n2 = corner(c(0.5) - x2 * x2 - y2 * y2, 2, x2, y2);
+    c(40.0) * (n0 + n1 + n2)
 }
 
 /// Raw 3D simplex noise, roughly in `[-1, 1]`.
 pub fn simplex3(x: f32, y: f32, z: f32) -> f32 {
+    simplex3_lanes(x, y, z)
+}
+
+/// [`simplex3`] lane by lane: float work in lanes, the simplex ordering and permutation
+/// lookups per lane.
+#[inline(always)]
+pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     const F3: f32 = 0.333_333_34;
     const G3: f32 = 0.166_666_67;
-    let s = (x + y + z) * F3;
-    let i = fast_floor(x + s);
-    let j = fast_floor(y + s);
-    let k = fast_floor(z + s);
-    let t = (i + j + k) as f32 * G3;
-    let x0 = x - (i as f32 - t);
-    let y0 = y - (j as f32 - t);
-    let z0 = z - (k as f32 - t);
-    let ((i1, j1, k1), (i2, j2, k2)) = if x0 >= y0 {
-        if y0 >= z0 {
-            ((1, 0, 0), (1, 1, 0))
-        } else if x0 >= z0 {
-            ((1, 0, 0), (1, 0, 1))
+    let c = L::splat;
+    let s = (x + y + z) * c(F3);
+    let i = (x + s).floor();
+    let j = (y + s).floor();
+    let k = (z + s).floor();
+    let t = (i + j + k) * c(G3);
+    let x0 = x - (i - t);
+    let y0 = y - (j - t);
+    let z0 = z - (k - t);
+    let zero = c(0.0).to_array();
+    // Per lane: the offsets of the second and third corners, and the four gradients.
+    let mut off = [zero; 6];
+    let mut g = [[zero; 3]; 4];
+    let (ia, ja, ka) = (i.to_array(), j.to_array(), k.to_array());
+    let (xa, ya, za) = (x0.to_array(), y0.to_array(), z0.to_array());
+    for l in 0..L::LANES {
+        let (x0, y0, z0) = (xa.as_ref()[l], ya.as_ref()[l], za.as_ref()[l]);
+        let ((i1, j1, k1), (i2, j2, k2)) = if x0 >= y0 {
+            if y0 >= z0 {
+                ((1, 0, 0), (1, 1, 0))
+            } else if x0 >= z0 {
+                ((1, 0, 0), (1, 0, 1))
+            } else {
+                ((0, 0, 1), (1, 0, 1))
+            }
+        } else if y0 < z0 {
+            ((0, 0, 1), (0, 1, 1))
+        } else if x0 < z0 {
+            ((0, 1, 0), (0, 1, 1))
         } else {
-            ((0, 0, 1), (1, 0, 1))
+            ((0, 1, 0), (1, 1, 0))
+        };
+        for (o, v) in off.iter_mut().zip([i1, j1, k1, i2, j2, k2]) {
+            o.as_mut()[l] = v as f32;
         }
-    } else if y0 < z0 {
-        ((0, 0, 1), (0, 1, 1))
-    } else if x0 < z0 {
-        ((0, 1, 0), (0, 1, 1))
-    } else {
-        ((0, 1, 0), (1, 1, 0))
-    };
-    let x1 = x0 - i1 as f32 + G3;
-    let y1 = y0 - j1 as f32 + G3;
-    let z1 = z0 - k1 as f32 + G3;
-    let x2 = x0 - i2 as f32 + 2.0 * G3;
-    let y2 = y0 - j2 as f32 + 2.0 * G3;
-    let z2 = z0 - k2 as f32 + 2.0 * G3;
-    let x3 = x0 - 1.0 + 3.0 * G3;
-    let y3 = y0 - 1.0 + 3.0 * G3;
-    let z3 = z0 - 1.0 + 3.0 * G3;
-    let ii = i & 255;
-    let jj = j & 255;
-    let kk = k & 255;
-    let corner = |x: f32, y: f32, z: f32, h: i32| {
-        let t = 0.6 - x * x - y * y - z * z;
-        if t < 0.0 {
-            0.0
-        } else {
-            let t = t * t;
-            t * t * grad3(h, x, y, z)
+        let ii = ia.as_ref()[l] as i32 & 255;
+        let jj = ja.as_ref()[l] as i32 & 255;
+        let kk = ka.as_ref()[l] as i32 & 255;
+        let h = [
+            perm(ii + perm(jj + perm(kk))),
+            perm(ii + i1 + perm(jj + j1 + perm(kk + k1))),
+            perm(ii + i2 + perm(jj + j2 + perm(kk + k2))),
+            perm(ii + 1 + perm(jj + 1 + perm(kk + 1))),
+        ];
+        for (gc, &h) in g.iter_mut().zip(&h) {
+            let v = GRAD3[(h & 15) as usize];
+            gc[0].as_mut()[l] = v.0;
+            gc[1].as_mut()[l] = v.1;
+            gc[2].as_mut()[l] = v.2;
         }
+    }
+    let o = off.map(L::from_array);
+    let x1 = x0 - o[0] + c(G3);
+    let y1 = y0 - o[1] + c(G3);
+    let z1 = z0 - o[2] + c(G3);
+    let x2 = x0 - o[3] + c(2.0 * G3);
+    let y2 = y0 - o[4] + c(2.0 * G3);
+    let z2 = z0 - o[5] + c(2.0 * G3);
+    let x3 = x0 - c(1.0) + c(3.0 * G3);
+    let y3 = y0 - c(1.0) + c(3.0 * G3);
+    let z3 = z0 - c(1.0) + c(3.0 * G3);
+    let corner = |n: usize, x: L, y: L, z: L| {
+        let t = c(0.6) - x * x - y * y - z * z;
+        let t2 = t * t;
+        let gr = g[n].map(L::from_array);
+        let v = t2 * t2 * (gr[0] * x + gr[1] * y + gr[2] * z);
+        t.ge_select(c(0.0), v, c(0.0))
     };
-    let n0 = corner(x0, y0, z0, perm(ii + perm(jj + perm(kk))));
-    let n1 = corner(x1, y1, z1, perm(ii + i1 + perm(jj + j1 + perm(kk + k1))));
-    let n2 = corner(x2, y2, z2, perm(ii + i2 + perm(jj + j2 + perm(kk + k2))));
-    let n3 = corner(x3, y3, z3, perm(ii + 1 + perm(jj + 1 + perm(kk + 1))));
-    32.0 * (n0 + n1 + n2 + n3)
+    let n0 = corner(0, x0, y0, z0);
+    let n1 = corner(1, x1, y1, z1);
+    let n2 = corner(2, x2, y2, z2);
+    let n3 = corner(3, x3, y3, z3);
+    c(32.0) * (n0 + n1 + n2 + n3)
 }
 
 /// `ofNoise(x)`, in `[0, 1]`.
@@ -198,4 +291,54 @@ pub fn of_noise2(x: f32, y: f32) -> f32 {
 /// `ofNoise(x, y, z)`, in about `[0, 1]`.
 pub fn of_noise3(x: f32, y: f32, z: f32) -> f32 {
     0.5 + 0.5 * simplex3(x, y, z)
+}
+
+/// `ofNoise(x, y)` lane by lane.
+#[inline(always)]
+pub fn of_noise2_lanes<L: Lane>(x: L, y: L) -> L {
+    L::splat(0.5) + L::splat(0.5) * simplex2_lanes(x, y)
+}
+
+/// `ofNoise(x, y, z)` lane by lane.
+#[inline(always)]
+pub fn of_noise3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
+    L::splat(0.5) + L::splat(0.5) * simplex3_lanes(x, y, z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gradient_tables_equal_the_grad_functions_bit_for_bit() {
+        let pts = [
+            (0.3f32, -0.7f32, 0.11f32),
+            (-0.25, 0.5, -0.9),
+            (1.0e-3, 2.5, -1.5),
+        ];
+        for (x, y, z) in pts {
+            for h in 0..16 {
+                let g = GRAD2[(h & 7) as usize];
+                assert_eq!((g.0 * x + g.1 * y).to_bits(), grad2(h, x, y).to_bits());
+                let g = GRAD3[h as usize];
+                let v = g.0 * x + g.1 * y + g.2 * z;
+                assert_eq!(v, grad3(h, x, y, z), "h = {h}");
+            }
+        }
+    }
+
+    #[test]
+    fn eight_lanes_equal_one_lane() {
+        use crate::lane::F8;
+        for i in 0..200 {
+            let xs: [f32; 8] = std::array::from_fn(|k| -50.0 + i as f32 * 0.713 + k as f32 * 0.37);
+            let ys: [f32; 8] = std::array::from_fn(|k| 20.0 - i as f32 * 0.291 + k as f32 * 1.13);
+            let n2 = simplex2_lanes(F8::new(xs), F8::new(ys)).to_array();
+            let n3 = simplex3_lanes(F8::new(xs), F8::new(ys), F8::splat(0.25)).to_array();
+            for k in 0..8 {
+                assert_eq!(n2[k], simplex2(xs[k], ys[k]));
+                assert_eq!(n3[k], simplex3(xs[k], ys[k], 0.25));
+            }
+        }
+    }
 }
