@@ -1,41 +1,81 @@
-//! Whole-frame benchmarks: the default storm and the original at 480x270 and 1920x1080
-//! (N = 2048), plus the PNG encode. `cargo bench` runs them; figures go in README.
+//! Benchmarks: each pipeline stage on its own (inputs prepared outside the timed loop) and
+//! the whole frame at several N and sizes. `cargo bench` runs them all; filter with
+//! `cargo bench -- stage/` or `cargo bench -- frame/`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use glam::Vec3;
+use stormsea::pipeline::{bin, raster, resolve, shade, Counters, Prims};
+use stormsea::render::{Geometry, Shading};
+use stormsea::shaders::background::background;
 use stormsea::{render, Preset, Scene, View};
 
-fn scene(preset: Preset, w: u32, h: u32) -> Scene {
+fn scene(preset: Preset, n: u32, w: u32, h: u32) -> Scene {
     Scene::preset_with_overrides(
         preset,
-        &[format!("frame.width={w}"), format!("frame.height={h}")],
+        &[
+            format!("ocean.n={n}"),
+            format!("frame.width={w}"),
+            format!("frame.height={h}"),
+        ],
     )
     .unwrap()
+}
+
+fn stages(c: &mut Criterion) {
+    let s = scene(Preset::Original, 2048, 1920, 1080);
+    let (w, h) = (s.frame.width, s.frame.height);
+    let mut g = c.benchmark_group("stage");
+    g.sample_size(10);
+    g.bench_function("geometry/n2048", |b| b.iter(|| Geometry::build(&s)));
+    let geo = Geometry::build(&s);
+    g.bench_function("vertex-ocean/n2048", |b| b.iter(|| geo.ocean_vertices(&s)));
+    g.bench_function("vertex-clouds/100", |b| b.iter(|| geo.cloud_vertices()));
+    let (ocean, clouds) = (geo.ocean_vertices(&s), geo.cloud_vertices());
+    let shading = Shading::new(&s, &geo.camera);
+    let draws = shading.draws(&geo, &ocean, &clouds);
+    g.bench_function("setup-bin/1920x1080", |b| {
+        b.iter(|| {
+            let mut prims = Prims::new(&draws);
+            bin::bin(&mut prims, w, h, &mut Counters::default())
+        })
+    });
+    let mut prims = Prims::new(&draws);
+    let bins = bin::bin(&mut prims, w, h, &mut Counters::default());
+    g.bench_function("raster/1920x1080", |b| {
+        b.iter(|| raster::raster(&prims, &bins, w, h))
+    });
+    let tiles = raster::raster(&prims, &bins, w, h);
+    let bg = shading.background;
+    let bgf = move |_x: u32, y: u32| -> Vec3 { background(&bg, y) };
+    g.bench_function("shade/1920x1080", |b| {
+        b.iter(|| shade::shade(&prims, &tiles, &bgf, w, h))
+    });
+    let colors = shade::shade(&prims, &tiles, &bgf, w, h);
+    g.bench_function("resolve/1920x1080", |b| {
+        b.iter(|| resolve::resolve(&tiles, &colors, w, h))
+    });
+    let image = resolve::resolve(&tiles, &colors, w, h);
+    g.bench_function("encode/1920x1080", |b| {
+        b.iter(|| stormsea::output::encode_png(&image).unwrap())
+    });
+    g.finish();
 }
 
 fn frames(c: &mut Criterion) {
     let mut g = c.benchmark_group("frame");
     g.sample_size(10);
-    for (w, h) in [(480, 270), (1920, 1080)] {
-        for preset in [Preset::Storm, Preset::Original] {
-            let s = scene(preset, w, h);
-            g.bench_function(format!("{preset:?}/{w}x{h}/n2048"), |b| {
-                b.iter(|| render(&s, View::Shaded).unwrap())
-            });
+    for n in [512, 2048] {
+        for (w, h) in [(480, 270), (1920, 1080)] {
+            for preset in [Preset::Storm, Preset::Original] {
+                let s = scene(preset, n, w, h);
+                g.bench_function(format!("{preset:?}/{w}x{h}/n{n}"), |b| {
+                    b.iter(|| render(&s, View::Shaded).unwrap())
+                });
+            }
         }
     }
     g.finish();
 }
 
-fn encode(c: &mut Criterion) {
-    let s = scene(Preset::Storm, 1920, 1080);
-    let img = render(&s, View::Shaded).unwrap().image;
-    let mut g = c.benchmark_group("encode");
-    g.sample_size(20);
-    g.bench_function("png/1920x1080", |b| {
-        b.iter(|| stormsea::output::encode_png(&img).unwrap())
-    });
-    g.finish();
-}
-
-criterion_group!(benches, frames, encode);
+criterion_group!(benches, stages, frames);
 criterion_main!(benches);

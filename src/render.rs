@@ -43,61 +43,113 @@ pub struct Rendered {
     pub stats: FrameStats,
 }
 
+/// The scene's geometry, ready for the vertex stage (the "geometry" stage's output).
+pub struct Geometry {
+    pub camera: Camera,
+    pub mask: BlockMask,
+    pub grid: OceanGrid,
+    pub clouds: CloudMesh,
+}
+
+impl Geometry {
+    /// Culling blocks, stage 1 on the vertices they keep, and the cloud spheres.
+    pub fn build(scene: &Scene) -> Self {
+        let camera = Camera::new(scene);
+        let mask = BlockMask::new(scene, &camera);
+        let n = scene.ocean.n;
+        let (grid, clouds) = rayon::join(
+            || OceanGrid::build_where(scene, |x, z| mask.vertex_needed(x, z, n)),
+            || CloudMesh::build(&scene.clouds),
+        );
+        Geometry {
+            camera,
+            mask,
+            grid,
+            clouds,
+        }
+    }
+
+    /// The ocean's vertex stage.
+    pub fn ocean_vertices(&self, scene: &Scene) -> VertexBuffer {
+        let (lo, hi) = self.grid.extent();
+        let u = OceanVertexUniforms::new(scene, self.camera.view, self.camera.proj, lo, hi);
+        ocean_vertex_stage(&u, &self.grid, &self.mask)
+    }
+
+    /// The clouds' vertex stage.
+    pub fn cloud_vertices(&self) -> VertexBuffer {
+        let u = CloudVertexUniforms {
+            view: self.camera.view,
+            proj: self.camera.proj,
+            normal_matrix: Mat3::from_mat4(self.camera.view),
+        };
+        let clouds = &self.clouds;
+        pipeline::vertex::run(clouds.vertex_count(), CloudVaryings::COUNT, |i, out| {
+            let (p, nrm) = clouds.vertex(i);
+            let (clip, v) = cloud_vertex(&u, p, nrm);
+            v.write(out);
+            Some(clip)
+        })
+    }
+}
+
+/// The fragment-stage uniforms of a scene.
+pub struct Shading {
+    pub ocean: OceanFragmentUniforms,
+    pub clouds: CloudFragmentUniforms,
+    pub background: BackgroundUniforms,
+}
+
+impl Shading {
+    pub fn new(scene: &Scene, camera: &Camera) -> Self {
+        Shading {
+            ocean: OceanFragmentUniforms::new(scene, camera.view),
+            clouds: CloudFragmentUniforms::new(scene, camera.view),
+            background: BackgroundUniforms::new(&scene.background, scene.frame.height),
+        }
+    }
+
+    /// The frame's draws in submission order: the ocean, then the clouds.
+    pub fn draws<'a>(
+        &'a self,
+        geometry: &'a Geometry,
+        ocean: &'a VertexBuffer,
+        clouds: &'a VertexBuffer,
+    ) -> [Draw<'a>; 2] {
+        [
+            Draw {
+                vertices: ocean,
+                indices: &geometry.grid,
+                shader: &self.ocean,
+            },
+            Draw {
+                vertices: clouds,
+                indices: &geometry.clouds,
+                shader: &self.clouds,
+            },
+        ]
+    }
+}
+
 /// Renders `scene` on the current rayon pool.
 pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
     scene.validate()?;
     let (width, height) = (scene.frame.width, scene.frame.height);
     let mut times = StageTimes::default();
-    let camera = Camera::new(scene);
-    let mask = BlockMask::new(scene, &camera);
-    let n = scene.ocean.n;
-    let (grid, clouds) = timed(&mut times, "geometry", || {
-        rayon::join(
-            || OceanGrid::build_where(scene, |x, z| mask.vertex_needed(x, z, n)),
-            || CloudMesh::build(&scene.clouds),
-        )
-    });
-
-    let (lo, hi) = grid.extent();
-    let ocean_u = OceanVertexUniforms::new(scene, camera.view, camera.proj, lo, hi);
-    let ocean_vb = timed(&mut times, "vertex:ocean", || {
-        ocean_vertex_stage(&ocean_u, &grid, &mask)
-    });
-    let cloud_u = CloudVertexUniforms {
-        view: camera.view,
-        proj: camera.proj,
-        normal_matrix: Mat3::from_mat4(camera.view),
-    };
-    let cloud_vb = timed(&mut times, "vertex:clouds", || {
-        pipeline::vertex::run(clouds.vertex_count(), CloudVaryings::COUNT, |i, out| {
-            let (p, nrm) = clouds.vertex(i);
-            let (clip, v) = cloud_vertex(&cloud_u, p, nrm);
-            v.write(out);
-            Some(clip)
-        })
-    });
+    let geo = timed(&mut times, "geometry", || Geometry::build(scene));
+    let ocean_vb = timed(&mut times, "vertex:ocean", || geo.ocean_vertices(scene));
+    let cloud_vb = timed(&mut times, "vertex:clouds", || geo.cloud_vertices());
     let mut counters = Counters::default();
     let culled = ocean_vb.culled() as u64;
     counters.vertices_culled = culled;
     counters.vertices_shaded = (ocean_vb.len() + cloud_vb.len()) as u64 - culled;
 
-    let bg = BackgroundUniforms::new(&scene.background, height);
+    let shading = Shading::new(scene, &geo.camera);
+    let bg = shading.background;
+    let (grid, clouds, n) = (&geo.grid, &geo.clouds, geo.grid.n);
     let image = match view {
         View::Shaded => {
-            let ocean_f = OceanFragmentUniforms::new(scene, camera.view);
-            let cloud_f = CloudFragmentUniforms::new(scene, camera.view);
-            let draws = [
-                Draw {
-                    vertices: &ocean_vb,
-                    indices: &grid,
-                    shader: &ocean_f,
-                },
-                Draw {
-                    vertices: &cloud_vb,
-                    indices: &clouds,
-                    shader: &cloud_f,
-                },
-            ];
+            let draws = shading.draws(&geo, &ocean_vb, &cloud_vb);
             let bgf = |_x: u32, y: u32| background(&bg, y);
             pipeline::draw_frame(&draws, &bgf, width, height, &mut counters, &mut times)
         }
