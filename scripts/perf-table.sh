@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Prints the README's performance tables: whole `stormsea render` process (PNG written),
+# median / min / max of RUNS runs, for N and for frame size, and 1 vs 2 threads.
+# Usage: scripts/perf-table.sh [RUNS]   (builds the release binary first)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+runs=${1:-5}
+cargo build --release -q
+bin=target/release/stormsea
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+measure() { # args...: prints "median min max peakMB"
+  local ts=() ms=()
+  for _ in $(seq "$runs"); do
+    read -r t m < <( { /usr/bin/time -f "%e %M" "$bin" render "$@" -o "$out/x.png" 2>&1 >/dev/null; } | tail -1)
+    ts+=("$t"); ms+=("$m")
+  done
+  printf '%s\n' "${ts[@]}" | sort -n | awk -v m="$(printf '%s\n' "${ms[@]}" | sort -n | tail -1)" \
+    '{a[NR]=$1} END{printf "%.2f s | %.2f s | %.2f s | %d MB", a[int((NR+1)/2)], a[1], a[NR], m/1024}'
+}
+echo "| N (original, 1920x1080) | median | min | max | peak RSS |"
+echo "|---|---|---|---|---|"
+for n in 256 512 1024 2048 4096; do
+  echo "| $n | $(measure --preset original --set ocean.n=$n) |"
+done
+echo
+echo "| size (original, N = 2048) | median | min | max | peak RSS |"
+echo "|---|---|---|---|---|"
+for s in 480x270 960x540 1920x1080 3840x2160; do
+  echo "| $s | $(measure --preset original --width ${s%x*} --height ${s#*x}) |"
+done
+echo
+echo "| threads (original, N = 2048, 1920x1080) | median | min | max | peak RSS |"
+echo "|---|---|---|---|---|"
+for t in 1 2; do
+  echo "| $t | $(measure --preset original --threads $t) |"
+done
