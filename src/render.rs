@@ -73,7 +73,7 @@ impl Geometry {
     pub fn ocean_vertices(&self, scene: &Scene) -> VertexBuffer {
         let (lo, hi) = self.grid.extent();
         let u = OceanVertexUniforms::new(scene, self.camera.view, self.camera.proj, lo, hi);
-        ocean_vertex_stage(&u, &self.grid, &self.mask)
+        ocean_vertex_stage(&u, &self.grid)
     }
 
     /// The clouds' vertex stage.
@@ -140,9 +140,9 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
     let ocean_vb = timed(&mut times, "vertex:ocean", || geo.ocean_vertices(scene));
     let cloud_vb = timed(&mut times, "vertex:clouds", || geo.cloud_vertices());
     let mut counters = Counters::default();
-    let culled = ocean_vb.culled() as u64;
-    counters.vertices_culled = culled;
-    counters.vertices_shaded = (ocean_vb.len() + cloud_vb.len()) as u64 - culled;
+    let stored = geo.grid.stored_count();
+    counters.vertices_culled = (geo.grid.vertex_count() - stored) as u64;
+    counters.vertices_shaded = (stored + cloud_vb.len()) as u64;
 
     let shading = Shading::new(scene, &geo.camera);
     let bg = shading.background;
@@ -155,16 +155,16 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
         }
         View::Wireframe => timed(&mut times, "wireframe", || {
             let ocean_edges = |f: &mut dyn FnMut(u32, u32)| {
+                let at = |x, z| grid.index(x, z);
                 for z in 0..n {
                     for x in 0..n {
-                        let i = z * n + x;
                         if x + 1 < n {
-                            f(i, i + 1);
+                            f(at(x, z), at(x + 1, z));
                         }
                         if z + 1 < n {
-                            f(i, i + n);
+                            f(at(x, z), at(x, z + 1));
                             if x + 1 < n {
-                                f(i + 1, i + n);
+                                f(at(x + 1, z), at(x, z + 1));
                             }
                         }
                     }
@@ -208,45 +208,36 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
     })
 }
 
-/// The ocean's vertex stage: each grid row in groups of [`F8`] lanes (the row's last group
-/// repeats its final vertex in the spare lanes); vertices that culling does not need are
-/// left NaN.
-fn ocean_vertex_stage(u: &OceanVertexUniforms, grid: &OceanGrid, mask: &BlockMask) -> VertexBuffer {
-    let n = grid.n;
-    let lanes = F8::LANES as u32;
-    pipeline::vertex::run_blocks(
-        grid.vertex_count(),
-        n as usize,
+/// The ocean's vertex stage: each stored row span in groups of [`F8`] lanes (the last
+/// group repeats its final vertex in the spare lanes), then the NaN sentinel.
+fn ocean_vertex_stage(u: &OceanVertexUniforms, grid: &OceanGrid) -> VertexBuffer {
+    let lanes = F8::LANES;
+    let mut lens: Vec<usize> = grid.spans.iter().map(|s| s.len()).collect();
+    lens.push(1);
+    pipeline::vertex::run_rows(
+        &lens,
         OceanVaryings::COUNT,
         RowNoise::default,
-        |rows, start, clip, var| {
-            let z = (start / n as usize) as u32;
+        |rows, z, clip, var| {
+            let Some(span) = grid.spans.get(z) else {
+                clip.fill(Vec4::NAN); // the sentinel
+                return;
+            };
             let stride = OceanVaryings::COUNT;
-            for x0 in (0..n).step_by(lanes as usize) {
-                let count = lanes.min(n - x0);
-                let needed: [bool; 8] = std::array::from_fn(|k| {
-                    (k as u32) < count && mask.vertex_needed(x0 + k as u32, z, n)
-                });
-                if !needed.iter().any(|&b| b) {
-                    clip[x0 as usize..(x0 + count) as usize].fill(Vec4::NAN);
-                    continue;
-                }
-                let col = |k: usize| (x0 + k as u32).min(n - 1);
-                let xs = F8::new(std::array::from_fn(|k| grid.coord(col(k))));
-                let ys = F8::new(std::array::from_fn(|k| {
-                    grid.heights[(z * n + col(k)) as usize]
-                }));
-                let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.coord(z));
+            let last = clip.len().saturating_sub(1);
+            let base = span.offset as usize;
+            for k0 in (0..clip.len()).step_by(lanes) {
+                let count = lanes.min(clip.len() - k0);
+                let k = |j: usize| (k0 + j).min(last);
+                let xs = F8::new(std::array::from_fn(|j| grid.coord(span.lo + k(j) as u32)));
+                let ys = F8::new(std::array::from_fn(|j| grid.heights[base + k(j)]));
+                let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.coord(z as u32));
                 let (c, v) = (c.map(F8::to_array), v.map(F8::to_array));
-                for k in 0..count as usize {
-                    let i = x0 as usize + k;
-                    if !needed[k] {
-                        clip[i] = Vec4::NAN;
-                        continue;
-                    }
-                    clip[i] = Vec4::new(c[0][k], c[1][k], c[2][k], c[3][k]);
-                    for (j, comp) in v.iter().enumerate() {
-                        var[i * stride + j] = comp[k];
+                for j in 0..count {
+                    let i = k0 + j;
+                    clip[i] = Vec4::new(c[0][j], c[1][j], c[2][j], c[3][j]);
+                    for (m, comp) in v.iter().enumerate() {
+                        var[i * stride + m] = comp[j];
                     }
                 }
             }

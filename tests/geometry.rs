@@ -8,11 +8,7 @@ use stormsea::Preset;
 #[test]
 fn grid_counts_for_the_headline_n() {
     // SCENE.md: N = 2048 gives 4,194,304 vertices, 8,380,418 triangles, 25,141,254 indices.
-    let g = OceanGrid {
-        n: 2048,
-        l: 2000.0,
-        heights: Vec::new(),
-    };
+    let g = OceanGrid::flat(2048, 2000.0);
     assert_eq!(g.vertex_count(), 4_194_304);
     assert_eq!(g.triangle_count(), 8_380_418);
     assert_eq!(g.triangle_count() * 3, 25_141_254);
@@ -24,11 +20,7 @@ fn grid_counts_for_the_headline_n() {
 
 #[test]
 fn grid_triangles_follow_scene_md() {
-    let g = OceanGrid {
-        n: 4,
-        l: 4.0,
-        heights: vec![0.0; 16],
-    };
+    let g = OceanGrid::flat(4, 4.0);
     // Cell (0,0): (i, i+1, i+N) and (i+1, i+N+1, i+N).
     assert_eq!(g.triangle(0), [0, 1, 4]);
     assert_eq!(g.triangle(1), [1, 5, 4]);
@@ -39,11 +31,7 @@ fn grid_triangles_follow_scene_md() {
 
 #[test]
 fn grid_is_watertight() {
-    let g = OceanGrid {
-        n: 9,
-        l: 9.0,
-        heights: vec![0.0; 81],
-    };
+    let g = OceanGrid::flat(9, 9.0);
     let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
     for t in 0..g.triangle_count() {
         let [a, b, c] = g.triangle(t);

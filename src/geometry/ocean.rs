@@ -1,9 +1,15 @@
 //! The ocean grid and its stage-1 displacement (ofApp::gerstnerWave, run once on the CPU).
 //!
-//! Vertex `(x, z)`, both in `0..n`, has index `z*n + x` and rest position
-//! `((x - n/2) * l/n, 0, (z - n/2) * l/n)`. Cell `(x, z)` holds two triangles
-//! `(i, i+1, i+n)` and `(i+1, i+n+1, i+n)`. Indices are implicit: [`OceanGrid::triangle`]
-//! computes them, so no 25-million-entry buffer exists.
+//! Vertex `(x, z)`, both in `0..n`, has rest position `((x - n/2) * l/n, 0, (z - n/2) * l/n)`.
+//! Cell `(x, z)` holds two triangles `(i, i+1, i+n)` and `(i+1, i+n+1, i+n)` with
+//! `i = z*n + x` (SCENE.md). Indices are implicit: [`OceanGrid::triangle`] computes them, so no
+//! 25-million-entry buffer exists.
+//!
+//! Only the vertices that culling keeps are stored: each row keeps one span of columns (the
+//! kept set of a row is an interval, since the frustum is convex; the span is its hull), and
+//! vertex buffers hold the spans back to back, followed by one sentinel entry that every
+//! dropped vertex maps to. The vertex stage leaves the sentinel NaN, so setup drops any
+//! triangle that touches a dropped vertex.
 
 use crate::lane::{sin_cos_poly, Lane, F8, V2};
 use crate::noise::{of_noise1, of_noise2_lanes, of_noise3_lanes};
@@ -20,19 +26,66 @@ pub fn grid_coord(n: u32, l: f32, i: u32) -> f32 {
     (i as f32 - (n / 2) as f32) * l / n as f32
 }
 
-/// The grid with its stage-1 heights.
+/// The stored columns `lo..hi` of one row, at `offset..offset + (hi - lo)` in vertex buffers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RowSpan {
+    pub lo: u32,
+    pub hi: u32,
+    pub offset: u32,
+}
+
+impl RowSpan {
+    pub fn len(&self) -> usize {
+        (self.hi - self.lo) as usize
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.hi == self.lo
+    }
+}
+
+/// The grid with its stage-1 heights on the stored vertices.
 #[derive(Clone, Debug)]
 pub struct OceanGrid {
     pub n: u32,
     pub l: f32,
-    /// Stage-1 height of each vertex, row-major (`z*n + x`).
+    /// One span per row.
+    pub spans: Vec<RowSpan>,
+    /// Stage-1 height of each stored vertex, in buffer order (sentinel excluded).
     pub heights: Vec<f32>,
 }
 
 impl OceanGrid {
-    /// Number of vertices (`n^2`).
+    /// A flat grid (heights 0) storing every vertex.
+    pub fn flat(n: u32, l: f32) -> Self {
+        let spans: Vec<RowSpan> = (0..n)
+            .map(|z| RowSpan {
+                lo: 0,
+                hi: n,
+                offset: z * n,
+            })
+            .collect();
+        OceanGrid {
+            n,
+            l,
+            spans,
+            heights: vec![0.0; n as usize * n as usize],
+        }
+    }
+
+    /// Number of grid vertices (`n^2`), stored or not.
     pub fn vertex_count(&self) -> usize {
         self.n as usize * self.n as usize
+    }
+
+    /// Number of stored vertices (the sentinel not counted).
+    pub fn stored_count(&self) -> usize {
+        self.heights.len()
+    }
+
+    /// Buffer index of the sentinel that dropped vertices map to.
+    pub fn sentinel(&self) -> u32 {
+        self.heights.len() as u32
     }
 
     /// Number of triangles (`2 (n-1)^2`).
@@ -47,12 +100,23 @@ impl OceanGrid {
         grid_coord(self.n, self.l, i)
     }
 
-    /// Stage-1 position of vertex `(x, z)`.
+    /// Buffer index of vertex `(x, z)`: its place in its row's span, or the sentinel.
+    #[inline]
+    pub fn index(&self, x: u32, z: u32) -> u32 {
+        let s = self.spans[z as usize];
+        if x >= s.lo && x < s.hi {
+            s.offset + (x - s.lo)
+        } else {
+            self.sentinel()
+        }
+    }
+
+    /// Stage-1 position of a stored vertex `(x, z)`.
     #[inline]
     pub fn position(&self, x: u32, z: u32) -> Vec3 {
         Vec3::new(
             self.coord(x),
-            self.heights[(z * self.n + x) as usize],
+            self.heights[self.index(x, z) as usize],
             self.coord(z),
         )
     }
@@ -62,22 +126,26 @@ impl OceanGrid {
         (self.coord(0), self.coord(self.n - 1))
     }
 
-    /// Triangle `t` (cell-major: two per cell, cells row by row) as vertex indices.
+    /// Grid corners `(x, z)` of triangle `t` (cell-major: two per cell, cells row by row).
     #[inline]
-    pub fn triangle(&self, t: usize) -> [u32; 3] {
+    pub fn corners(&self, t: usize) -> [(u32, u32); 3] {
         // 32-bit division: at most 2 * 8191^2 < 2^31 triangles, and it is far cheaper than
         // a 64-bit one on x86-64.
         let t = t as u32;
         let cells = self.n - 1;
         let cell = t / 2;
         let (cz, cx) = (cell / cells, cell % cells);
-        let i = cz * self.n + cx;
-        let n = self.n;
         if t.is_multiple_of(2) {
-            [i, i + 1, i + n]
+            [(cx, cz), (cx + 1, cz), (cx, cz + 1)]
         } else {
-            [i + 1, i + n + 1, i + n]
+            [(cx + 1, cz), (cx + 1, cz + 1), (cx, cz + 1)]
         }
+    }
+
+    /// Triangle `t` as buffer indices (dropped corners map to the sentinel).
+    #[inline]
+    pub fn triangle(&self, t: usize) -> [u32; 3] {
+        self.corners(t).map(|(x, z)| self.index(x, z))
     }
 
     /// Builds the grid and applies stage 1 at time `t0` to every vertex.
@@ -85,37 +153,62 @@ impl OceanGrid {
         Self::build_where(scene, |_, _| true)
     }
 
-    /// Builds the grid, applying stage 1 only to vertices `(x, z)` that `needed` accepts
-    /// (the others keep height 0 and must not be drawn: culling decided they cannot be seen).
+    /// Builds the grid, storing in each row the hull of the columns `(x, z)` that `needed`
+    /// accepts, and applies stage 1 to them.
     pub fn build_where(scene: &Scene, needed: impl Fn(u32, u32) -> bool + Sync) -> Self {
         let n = scene.ocean.n;
         let l = scene.ocean.l;
+        let ranges: Vec<(u32, u32)> = (0..n)
+            .into_par_iter()
+            .map(|z| match (0..n).find(|&x| needed(x, z)) {
+                Some(lo) => (lo, (lo..n).rev().find(|&x| needed(x, z)).unwrap_or(lo) + 1),
+                None => (0, 0),
+            })
+            .collect();
+        let mut spans = Vec::with_capacity(n as usize);
+        let mut offset = 0u32;
+        for (lo, hi) in ranges {
+            spans.push(RowSpan { lo, hi, offset });
+            offset += hi - lo;
+        }
         let mut grid = OceanGrid {
             n,
             l,
-            heights: vec![0.0; n as usize * n as usize],
+            spans,
+            heights: vec![0.0; offset as usize],
         };
         let stage1 = Stage1::new(scene);
         let coords: Vec<f32> = (0..n).map(|i| grid.coord(i)).collect();
-        grid.heights
-            .par_chunks_mut(n as usize)
-            .enumerate()
-            .for_each(|(z, row)| {
-                // Eight columns at a time; the last group repeats its final column.
-                let pz = F8::splat(coords[z]);
-                let last = coords.len() - 1;
-                for x0 in (0..row.len()).step_by(F8::LANES) {
-                    let count = F8::LANES.min(row.len() - x0);
-                    if !(x0..x0 + count).any(|x| needed(x as u32, z as u32)) {
-                        continue;
-                    }
-                    let px = F8::new(std::array::from_fn(|k| coords[(x0 + k).min(last)]));
-                    let h = stage1.height_lanes(px, pz).to_array();
-                    row[x0..x0 + count].copy_from_slice(&h[..count]);
-                }
-            });
+        let rows = split_rows(&mut grid.heights, &grid.spans);
+        rows.into_par_iter().for_each(|(z, span, row)| {
+            // Eight columns at a time; the last group repeats its final column.
+            let pz = F8::splat(coords[z]);
+            let last = span.hi as usize - 1;
+            for k0 in (0..row.len()).step_by(F8::LANES) {
+                let count = F8::LANES.min(row.len() - k0);
+                let x0 = span.lo as usize + k0;
+                let px = F8::new(std::array::from_fn(|k| coords[(x0 + k).min(last)]));
+                let h = stage1.height_lanes(px, pz).to_array();
+                row[k0..k0 + count].copy_from_slice(&h[..count]);
+            }
+        });
         grid
     }
+}
+
+/// Splits a buffer laid out by `spans` into one mutable slice per row: `(z, span, slice)`.
+pub fn split_rows<'a, T>(
+    buf: &'a mut [T],
+    spans: &[RowSpan],
+) -> Vec<(usize, RowSpan, &'a mut [T])> {
+    let mut out = Vec::with_capacity(spans.len());
+    let mut rest = buf;
+    for (z, &span) in spans.iter().enumerate() {
+        let (row, tail) = std::mem::take(&mut rest).split_at_mut(span.len());
+        out.push((z, span, row));
+        rest = tail;
+    }
+    out
 }
 
 /// Stage 1 of SCENE.md ("Displacement, stage 1"), with the per-wave constants hoisted.

@@ -78,32 +78,29 @@ where
     }
 }
 
-/// Shades vertices in blocks of `block` consecutive vertices (the last may be shorter): the
-/// shader gets the first index and the block's clip positions and varyings to fill, so it
-/// can shade several vertices at once. Blocks run in parallel with a fresh `init()` each
-/// worker chunk; a shader marks a culled vertex by writing a NaN clip position.
-pub fn run_blocks<S, I, F>(
-    count: usize,
-    block: usize,
-    stride: usize,
-    init: I,
-    shader: F,
-) -> VertexBuffer
+/// Shades vertices in consecutive rows of the given lengths (the buffer holds their sum):
+/// the shader gets the row's number and its clip positions and varyings to fill, so it can
+/// shade several vertices at once. Rows run in parallel, each worker with its own `init()`
+/// state; a shader marks a culled vertex by writing a NaN clip position.
+pub fn run_rows<S, I, F>(lens: &[usize], stride: usize, init: I, shader: F) -> VertexBuffer
 where
     I: Fn() -> S + Sync,
     F: Fn(&mut S, usize, &mut [Vec4], &mut [f32]) + Sync,
 {
     assert!(stride <= MAX_VARYINGS, "at most {MAX_VARYINGS} varyings");
-    let block = block.max(1);
+    let count: usize = lens.iter().sum();
     let mut clip = vec![Vec4::ZERO; count];
     let mut varyings = vec![0.0f32; count * stride];
-    let st = stride.max(1);
-    clip.par_chunks_mut(block)
-        .zip(varyings.par_chunks_mut(block * st))
-        .enumerate()
-        .for_each_init(&init, |state, (b, (clip, var))| {
-            shader(state, b * block, clip, &mut var[..clip.len() * stride]);
-        });
+    let mut rows = Vec::with_capacity(lens.len());
+    let (mut c_rest, mut v_rest) = (&mut clip[..], &mut varyings[..]);
+    for (r, &len) in lens.iter().enumerate() {
+        let (c, ct) = std::mem::take(&mut c_rest).split_at_mut(len);
+        let (v, vt) = std::mem::take(&mut v_rest).split_at_mut(len * stride);
+        rows.push((r, c, v));
+        (c_rest, v_rest) = (ct, vt);
+    }
+    rows.into_par_iter()
+        .for_each_init(&init, |state, (r, c, v)| shader(state, r, c, v));
     VertexBuffer {
         clip,
         varyings,
