@@ -59,7 +59,12 @@ impl Geometry {
         let n = scene.ocean.n;
         let (grid, clouds) = rayon::join(
             || OceanGrid::build_where(scene, |x, z| mask.vertex_needed(x, z, n)),
-            || CloudMesh::build(&scene.clouds),
+            // A UV sphere lies inside its ball, so the ball test is conservative.
+            || {
+                CloudMesh::build_visible(&scene.clouds, |s| {
+                    camera.may_see_sphere(s.center, s.radius)
+                })
+            },
         );
         Geometry {
             camera,
@@ -136,12 +141,14 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
     scene.validate()?;
     let (width, height) = (scene.frame.width, scene.frame.height);
     let mut times = StageTimes::default();
-    let geo = timed(&mut times, "geometry", || Geometry::build(scene));
+    let mut geo = timed(&mut times, "geometry", || Geometry::build(scene));
     let ocean_vb = timed(&mut times, "vertex:ocean", || geo.ocean_vertices(scene));
+    geo.grid.release_heights();
     let cloud_vb = timed(&mut times, "vertex:clouds", || geo.cloud_vertices());
     let mut counters = Counters::default();
     let stored = geo.grid.stored_count();
-    counters.vertices_culled = (geo.grid.vertex_count() - stored) as u64;
+    counters.vertices_culled = (geo.grid.vertex_count() - stored + geo.clouds.scene_vertex_count()
+        - cloud_vb.len()) as u64;
     counters.vertices_shaded = (stored + cloud_vb.len()) as u64;
 
     let shading = Shading::new(scene, &geo.camera);
@@ -200,8 +207,8 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
     Ok(Rendered {
         image,
         stats: FrameStats {
-            vertices: (grid.vertex_count() + clouds.vertex_count()) as u64,
-            triangles: (grid.triangle_count() + clouds.triangle_count()) as u64,
+            vertices: (grid.vertex_count() + clouds.scene_vertex_count()) as u64,
+            triangles: (grid.triangle_count() + clouds.scene_triangle_count()) as u64,
             counters,
             times,
         },

@@ -32,6 +32,14 @@ impl Camera {
         }
     }
 
+    /// False only when the ball lies wholly outside one frustum plane.
+    pub fn may_see_sphere(&self, center: Vec3, radius: f32) -> bool {
+        self.planes.iter().all(|p| {
+            let n = p.truncate();
+            n.dot(center) + p.w >= -radius * n.length()
+        })
+    }
+
     /// False only when the box `[lo, hi]` lies wholly outside one frustum plane.
     pub fn may_see_box(&self, lo: Vec3, hi: Vec3) -> bool {
         self.planes.iter().all(|p| {

@@ -102,20 +102,42 @@ impl UvSphere {
     }
 }
 
-/// All cloud spheres of a frame, with the shared sphere topology.
+/// The cloud spheres a frame draws, in layout order, with the shared sphere topology.
 #[derive(Clone, Debug)]
 pub struct CloudMesh {
     pub spheres: Vec<Sphere>,
     pub unit: UvSphere,
+    /// Spheres dropped because they lie wholly outside the view (their triangles could not
+    /// cover a sample, so dropping them changes nothing but the work).
+    pub culled: usize,
 }
 
 impl CloudMesh {
+    /// Every sphere of the layout.
     pub fn build(c: &Clouds) -> Self {
-        let spheres = layout(c).into_iter().flat_map(|c| c.spheres).collect();
+        Self::build_visible(c, |_| true)
+    }
+
+    /// The spheres `visible` accepts, in layout order.
+    pub fn build_visible(c: &Clouds, visible: impl Fn(&Sphere) -> bool) -> Self {
+        let all: Vec<Sphere> = layout(c).into_iter().flat_map(|c| c.spheres).collect();
+        let total = all.len();
+        let spheres: Vec<Sphere> = all.into_iter().filter(|s| visible(s)).collect();
         CloudMesh {
+            culled: total - spheres.len(),
             spheres,
             unit: UvSphere::new(c.rings, c.segments),
         }
+    }
+
+    /// Triangles of the whole layout, culled spheres included.
+    pub fn scene_triangle_count(&self) -> usize {
+        (self.spheres.len() + self.culled) * self.unit.triangles.len()
+    }
+
+    /// Vertices of the whole layout, culled spheres included.
+    pub fn scene_vertex_count(&self) -> usize {
+        (self.spheres.len() + self.culled) * self.unit.points.len()
     }
 
     pub fn vertex_count(&self) -> usize {

@@ -51,8 +51,11 @@ pub struct OceanGrid {
     pub l: f32,
     /// One span per row.
     pub spans: Vec<RowSpan>,
-    /// Stage-1 height of each stored vertex, in buffer order (sentinel excluded).
+    /// Stage-1 height of each stored vertex, in buffer order (sentinel excluded). Empty
+    /// once the vertex stage has consumed it (see [`OceanGrid::release_heights`]).
     pub heights: Vec<f32>,
+    /// Number of stored vertices.
+    stored: u32,
 }
 
 impl OceanGrid {
@@ -70,6 +73,7 @@ impl OceanGrid {
             l,
             spans,
             heights: vec![0.0; n as usize * n as usize],
+            stored: n * n,
         }
     }
 
@@ -80,12 +84,18 @@ impl OceanGrid {
 
     /// Number of stored vertices (the sentinel not counted).
     pub fn stored_count(&self) -> usize {
-        self.heights.len()
+        self.stored as usize
     }
 
     /// Buffer index of the sentinel that dropped vertices map to.
     pub fn sentinel(&self) -> u32 {
-        self.heights.len() as u32
+        self.stored
+    }
+
+    /// Frees the stage-1 heights (the vertex stage's input) once they are no longer needed;
+    /// indices and spans stay valid.
+    pub fn release_heights(&mut self) {
+        self.heights = Vec::new();
     }
 
     /// Number of triangles (`2 (n-1)^2`).
@@ -176,6 +186,7 @@ impl OceanGrid {
             l,
             spans,
             heights: vec![0.0; offset as usize],
+            stored: offset,
         };
         let stage1 = Stage1::new(scene);
         let coords: Vec<f32> = (0..n).map(|i| grid.coord(i)).collect();

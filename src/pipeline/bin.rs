@@ -3,8 +3,8 @@
 //! touches.
 //!
 //! Work is split into fixed chunks of submission order; each chunk bins into its own lists,
-//! and the lists are concatenated chunk by chunk, so every tile sees its primitives in
-//! submission order whatever the thread count.
+//! and a tile's primitives are its lists read chunk by chunk ([`Bins::tile`]), so every tile
+//! sees them in submission order whatever the thread count, with no merged copy.
 
 use super::clip::{classify, Clipped};
 use super::draw::{padded, ClippedTri, Draw, PrimRef, Prims, CLIPPED};
@@ -16,11 +16,36 @@ use rayon::prelude::*;
 pub const TILE: u32 = 64;
 const CHUNK: usize = 1 << 15;
 
-/// The binned frame: per-tile primitive lists, row-major tiles.
+/// The binned frame: per chunk, one primitive list per tile (row-major tiles).
 pub struct Bins {
     pub tiles_x: u32,
     pub tiles_y: u32,
-    pub lists: Vec<Vec<PrimRef>>,
+    chunks: Vec<ChunkBins>,
+}
+
+struct ChunkBins {
+    lists: Vec<Vec<PrimRef>>,
+    /// Where this chunk's clipped triangles start in the merged store.
+    clipped_offset: PrimRef,
+}
+
+impl Bins {
+    pub fn tile_count(&self) -> usize {
+        (self.tiles_x * self.tiles_y) as usize
+    }
+
+    /// The primitives of tile `t` in submission order.
+    pub fn tile(&self, t: usize) -> impl Iterator<Item = PrimRef> + '_ {
+        self.chunks.iter().flat_map(move |c| {
+            c.lists[t].iter().map(move |&r| {
+                if r & CLIPPED != 0 {
+                    r + c.clipped_offset
+                } else {
+                    r
+                }
+            })
+        })
+    }
 }
 
 struct ChunkOut {
@@ -86,36 +111,21 @@ pub fn bin(prims: &mut Prims<'_>, width: u32, height: u32, counters: &mut Counte
             out
         })
         .collect();
-    // Offsets of each chunk's clipped triangles in the merged store.
-    let mut offsets = Vec::with_capacity(outs.len());
-    for o in &outs {
-        offsets.push(prims.clipped.len() as PrimRef);
+    let mut chunks = Vec::with_capacity(outs.len());
+    for o in outs {
+        let clipped_offset = prims.clipped.len() as PrimRef;
         prims.clipped.extend_from_slice(&o.clipped);
         counters.add(&o.counters);
+        chunks.push(ChunkBins {
+            lists: o.lists,
+            clipped_offset,
+        });
     }
-    let lists: Vec<Vec<PrimRef>> =
-        (0..ntiles)
-            .into_par_iter()
-            .map(|tile| {
-                let len = outs.iter().map(|o| o.lists[tile].len()).sum();
-                let mut list = Vec::with_capacity(len);
-                for (o, &off) in outs.iter().zip(&offsets) {
-                    list.extend(o.lists[tile].iter().map(|&r| {
-                        if r & CLIPPED != 0 {
-                            r + off
-                        } else {
-                            r
-                        }
-                    }));
-                }
-                list
-            })
-            .collect();
     counters.tiles = ntiles as u64;
     Bins {
         tiles_x,
         tiles_y,
-        lists,
+        chunks,
     }
 }
 

@@ -25,19 +25,19 @@ pub struct TileVis {
 
 /// Rasterizes every tile in parallel; tiles come back in row-major order.
 pub fn raster(prims: &Prims<'_>, bins: &Bins, width: u32, height: u32) -> Vec<TileVis> {
-    (0..bins.lists.len())
+    (0..bins.tile_count())
         .into_par_iter()
         .map(|t| {
             let tx = t as u32 % bins.tiles_x;
             let ty = t as u32 / bins.tiles_x;
-            raster_tile(prims, &bins.lists[t], tx * TILE, ty * TILE, width, height)
+            raster_tile(prims, bins.tile(t), tx * TILE, ty * TILE, width, height)
         })
         .collect()
 }
 
 fn raster_tile(
     prims: &Prims<'_>,
-    list: &[PrimRef],
+    list: impl Iterator<Item = PrimRef>,
     x0: u32,
     y0: u32,
     width: u32,
@@ -55,7 +55,7 @@ fn raster_tile(
         counters: Counters::default(),
     };
     let (tx1, ty1) = ((x0 + w - 1) as i32, (y0 + h - 1) as i32);
-    for &r in list {
+    for r in list {
         let Ok(s) = Setup::new(prims.positions(r), width, height) else {
             continue;
         };

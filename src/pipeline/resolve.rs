@@ -1,5 +1,6 @@
-//! Resolve: shaded tiles into one 8-bit RGB image. Values are clamped to `[0, 1]` and
-//! rounded to nearest (`round(c * 255)`, as a GPU's unorm conversion); NaN becomes 0.
+//! Resolve: shaded tiles into one 8-bit RGB image, and the float-to-8-bit conversion that
+//! shading applies: values are clamped to `[0, 1]` and rounded to nearest (`round(c * 255)`,
+//! as a GPU's unorm conversion); NaN becomes 0.
 
 use super::raster::TileVis;
 use super::shade::TileColor;
@@ -21,11 +22,8 @@ pub fn resolve(tiles: &[TileVis], colors: &[TileColor], width: u32, height: u32)
         for j in 0..vis.h {
             let row = ((vis.y0 + j) * width + vis.x0) as usize * 3;
             for i in 0..vis.w {
-                let c = col.rgb[(j * vis.w + i) as usize];
                 let o = row + i as usize * 3;
-                data[o] = to_unorm8(c.x);
-                data[o + 1] = to_unorm8(c.y);
-                data[o + 2] = to_unorm8(c.z);
+                data[o..o + 3].copy_from_slice(&col.rgb[(j * vis.w + i) as usize]);
             }
         }
     }

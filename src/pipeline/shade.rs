@@ -2,10 +2,12 @@
 //!
 //! Varyings are interpolated perspective-correctly at the pixel centre; their derivatives are
 //! the quad differences described at [`Fragment`]. Pixels no primitive covers take the
-//! background shader. Output is linear RGB in floats, per tile.
+//! background shader. Each colour is quantized as it is shaded (see
+//! [`to_unorm8`](super::resolve::to_unorm8)), so a tile costs 3 bytes a pixel.
 
 use super::draw::{padded, Fragment, Prims, NONE};
 use super::raster::TileVis;
+use super::resolve::to_unorm8;
 use super::setup::Setup;
 use super::vertex::MAX_VARYINGS;
 use glam::Vec3;
@@ -21,9 +23,14 @@ struct Current {
     v: [[f32; MAX_VARYINGS]; 3],
 }
 
-/// Shaded colours of one tile (same layout as its [`TileVis`]).
+/// Shaded 8-bit colours of one tile (same layout as its [`TileVis`]).
 pub struct TileColor {
-    pub rgb: Vec<Vec3>,
+    pub rgb: Vec<[u8; 3]>,
+}
+
+#[inline]
+fn unorm(c: Vec3) -> [u8; 3] {
+    [to_unorm8(c.x), to_unorm8(c.y), to_unorm8(c.z)]
 }
 
 /// The background: a colour for every pixel no primitive covers.
@@ -69,7 +76,7 @@ fn shade_tile(
             let (x, y) = (vis.x0 + i, vis.y0 + j);
             let r = vis.ids[k];
             if r == NONE {
-                rgb.push(background(x, y));
+                rgb.push(unorm(background(x, y)));
                 continue;
             }
             if cached.as_ref().map(|c| c.r) != Some(r) {
@@ -127,7 +134,7 @@ fn shade_tile(
                 ddx: &ddx[..n],
                 ddy: &ddy[..n],
             };
-            rgb.push(prims.draws[*d].shader.shade(&frag));
+            rgb.push(unorm(prims.draws[*d].shader.shade(&frag)));
         }
     }
     TileColor { rgb }
