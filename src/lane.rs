@@ -253,12 +253,6 @@ pub fn sin_cos_poly<L: Lane>(x: L) -> (L, L) {
     (s, co)
 }
 
-/// Lane `k` of a lane value as a scalar.
-#[inline(always)]
-pub fn lane(v: F8, k: usize) -> f32 {
-    v.to_array()[k]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,5 +1,4 @@
-//! Scalar math helpers shared by the stages: exact replacements for libm calls that are slow
-//! on baseline x86-64.
+//! Scalar math helpers: exact replacements for libm calls that are slow on baseline x86-64.
 
 /// `floor` without a libm call (baseline x86-64 has no rounding instruction). Exact for
 /// `|x| < 2^31`; larger or non-finite values fall back to `f32::floor`.
@@ -18,16 +17,6 @@ pub fn floor(x: f32) -> f32 {
     }
 }
 
-/// `(sin x, cos x)`: [`crate::lane::sin_cos_poly`] for `|x| <= 0.25` (exact to an ulp there),
-/// `f32::sin_cos` beyond.
-#[inline(always)]
-pub fn sin_cos_small(x: f32) -> (f32, f32) {
-    if x.abs() > 0.25 {
-        return x.sin_cos();
-    }
-    crate::lane::sin_cos_poly(x)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -44,7 +33,7 @@ mod tests {
     fn small_angle_sin_cos_within_one_ulp() {
         for i in -1000..=1000 {
             let x = i as f32 * 0.00025;
-            let (s, c) = sin_cos_small(x);
+            let (s, c) = crate::lane::sin_cos_poly(x);
             assert!(ulp_err(s, (x as f64).sin()) <= 1.0, "sin({x})");
             assert!(ulp_err(c, (x as f64).cos()) <= 1.0, "cos({x})");
         }

@@ -52,8 +52,4 @@ impl BlockMask {
                 .any(|&bx| self.visible[(bz * self.blocks + bx) as usize])
         })
     }
-
-    pub fn visible_count(&self) -> usize {
-        self.visible.iter().filter(|&&v| v).count()
-    }
 }

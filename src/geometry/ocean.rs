@@ -14,7 +14,7 @@
 use crate::lane::{sin_cos_poly, Lane, F8, V2};
 use crate::noise::{of_noise1, of_noise2_lanes, of_noise3_lanes};
 use crate::scene::Scene;
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 use rayon::prelude::*;
 
 const TAU: f32 = std::f32::consts::TAU;
@@ -121,16 +121,6 @@ impl OceanGrid {
         }
     }
 
-    /// Stage-1 position of a stored vertex `(x, z)`.
-    #[inline]
-    pub fn position(&self, x: u32, z: u32) -> Vec3 {
-        Vec3::new(
-            self.coord(x),
-            self.heights[self.index(x, z) as usize],
-            self.coord(z),
-        )
-    }
-
     /// The rest grid's extent in x and z: `[min, max]` of both axes.
     pub fn extent(&self) -> (f32, f32) {
         (self.coord(0), self.coord(self.n - 1))
@@ -208,10 +198,7 @@ impl OceanGrid {
 }
 
 /// Splits a buffer laid out by `spans` into one mutable slice per row: `(z, span, slice)`.
-pub fn split_rows<'a, T>(
-    buf: &'a mut [T],
-    spans: &[RowSpan],
-) -> Vec<(usize, RowSpan, &'a mut [T])> {
+fn split_rows<'a, T>(buf: &'a mut [T], spans: &[RowSpan]) -> Vec<(usize, RowSpan, &'a mut [T])> {
     let mut out = Vec::with_capacity(spans.len());
     let mut rest = buf;
     for (z, &span) in spans.iter().enumerate() {

@@ -32,11 +32,6 @@ impl VertexBuffer {
     pub fn varyings(&self, i: usize) -> &[f32] {
         &self.varyings[i * self.stride..(i + 1) * self.stride]
     }
-
-    /// Vertices the shader culled.
-    pub fn culled(&self) -> usize {
-        self.clip.iter().filter(|p| p.x.is_nan()).count()
-    }
 }
 
 /// Shades `count` vertices with `shader(i, varyings_out)` in parallel.
