@@ -31,7 +31,7 @@ pub mod scene;
 pub mod shaders;
 
 pub use error::Error;
-pub use render::{render, with_threads, FrameStats, Rendered, View};
+pub use render::{render, render_with, with_threads, Culling, FrameStats, Rendered, View};
 pub use scene::{Preset, Scene};
 
 /// An 8-bit RGB image, row-major, top row first.

@@ -43,10 +43,18 @@ pub struct Rendered {
     pub stats: FrameStats,
 }
 
+/// Whether geometry outside the view is dropped before the vertex stage. Culling is
+/// conservative, so both settings give the same image (tested); `Off` exists to show that.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Culling {
+    #[default]
+    On,
+    Off,
+}
+
 /// The scene's geometry, ready for the vertex stage (the "geometry" stage's output).
 pub struct Geometry {
     pub camera: Camera,
-    pub mask: BlockMask,
     pub grid: OceanGrid,
     pub clouds: CloudMesh,
 }
@@ -54,21 +62,25 @@ pub struct Geometry {
 impl Geometry {
     /// Culling blocks, stage 1 on the vertices they keep, and the cloud spheres.
     pub fn build(scene: &Scene) -> Self {
+        Self::build_with(scene, Culling::On)
+    }
+
+    pub fn build_with(scene: &Scene, culling: Culling) -> Self {
         let camera = Camera::new(scene);
         let mask = BlockMask::new(scene, &camera);
         let n = scene.ocean.n;
+        let cull = culling == Culling::On;
         let (grid, clouds) = rayon::join(
-            || OceanGrid::build_where(scene, |x, z| mask.vertex_needed(x, z, n)),
+            || OceanGrid::build_where(scene, |x, z| !cull || mask.vertex_needed(x, z, n)),
             // A UV sphere lies inside its ball, so the ball test is conservative.
             || {
                 CloudMesh::build_visible(&scene.clouds, |s| {
-                    camera.may_see_sphere(s.center, s.radius)
+                    !cull || camera.may_see_sphere(s.center, s.radius)
                 })
             },
         );
         Geometry {
             camera,
-            mask,
             grid,
             clouds,
         }
@@ -138,10 +150,17 @@ impl Shading {
 
 /// Renders `scene` on the current rayon pool.
 pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
+    render_with(scene, view, Culling::On)
+}
+
+/// [`render`] with culling chosen explicitly.
+pub fn render_with(scene: &Scene, view: View, culling: Culling) -> Result<Rendered, Error> {
     scene.validate()?;
     let (width, height) = (scene.frame.width, scene.frame.height);
     let mut times = StageTimes::default();
-    let mut geo = timed(&mut times, "geometry", || Geometry::build(scene));
+    let mut geo = timed(&mut times, "geometry", || {
+        Geometry::build_with(scene, culling)
+    });
     let ocean_vb = timed(&mut times, "vertex:ocean", || geo.ocean_vertices(scene));
     geo.grid.release_heights();
     let cloud_vb = timed(&mut times, "vertex:clouds", || geo.cloud_vertices());

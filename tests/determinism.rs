@@ -62,3 +62,40 @@ fn wireframe_is_deterministic_too() {
         .count();
     assert!(ocean > 100, "only {ocean} pixels in the ocean edge colour");
 }
+
+#[test]
+fn culling_never_changes_the_image() {
+    // Grid blocks and cloud spheres outside the view are dropped before the vertex stage;
+    // the bounds are conservative, so the frame must be byte-identical without culling.
+    use stormsea::{render_with, Culling};
+    let mut cases = vec![small(Preset::Storm), small(Preset::Original)];
+    // A grazing camera, slightly raised and narrow: grid blocks up to ~850 units ahead lie
+    // below the view at rest height and only their crests rise into it, so a bound that
+    // ignored the waves' height would change this image (checked: zero padding alters
+    // 1823 of its pixels).
+    cases.push(
+        Scene::preset_with_overrides(
+            Preset::Original,
+            &[
+                "ocean.n=1024".into(),
+                "frame.width=200".into(),
+                "frame.height=120".into(),
+                "clouds.count=0".into(),
+                "camera.eye=[0.0, 40.0, 600.0]".into(),
+                "camera.target=[20.0, 62.0, 100.0]".into(),
+                "camera.fov_y=10.0".into(),
+            ],
+        )
+        .unwrap(),
+    );
+    for scene in &cases {
+        let on = render_with(scene, View::Shaded, Culling::On).unwrap();
+        let off = render_with(scene, View::Shaded, Culling::Off).unwrap();
+        assert!(
+            on.stats.counters.vertices_culled > 0,
+            "culling must drop something here"
+        );
+        assert_eq!(off.stats.counters.vertices_culled, 0);
+        assert_eq!(on.image, off.image);
+    }
+}
