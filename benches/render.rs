@@ -30,7 +30,16 @@ fn stages(c: &mut Criterion) {
     let geo = Geometry::build(&s);
     g.bench_function("vertex-ocean/n2048", |b| b.iter(|| geo.ocean_vertices(&s)));
     g.bench_function("vertex-clouds/100", |b| b.iter(|| geo.cloud_vertices()));
-    let (ocean, clouds) = (geo.ocean_vertices(&s), geo.cloud_vertices());
+    let (mut ocean, mut clouds) = (geo.ocean_vertices(&s), geo.cloud_vertices());
+    g.bench_function("viewport/1920x1080", |b| {
+        b.iter(|| {
+            let mut o = ocean.clone();
+            stormsea::pipeline::vertex::viewport_transform(&mut o, w, h);
+            o
+        })
+    });
+    stormsea::pipeline::vertex::viewport_transform(&mut ocean, w, h);
+    stormsea::pipeline::vertex::viewport_transform(&mut clouds, w, h);
     let shading = Shading::new(&s, &geo.camera);
     let draws = shading.draws(&geo, &ocean, &clouds);
     g.bench_function("setup-bin/1920x1080", |b| {

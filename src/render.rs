@@ -161,9 +161,9 @@ pub fn render_with(scene: &Scene, view: View, culling: Culling) -> Result<Render
     let mut geo = timed(&mut times, "geometry", || {
         Geometry::build_with(scene, culling)
     });
-    let ocean_vb = timed(&mut times, "vertex:ocean", || geo.ocean_vertices(scene));
+    let mut ocean_vb = timed(&mut times, "vertex:ocean", || geo.ocean_vertices(scene));
     geo.grid.release_heights();
-    let cloud_vb = timed(&mut times, "vertex:clouds", || geo.cloud_vertices());
+    let mut cloud_vb = timed(&mut times, "vertex:clouds", || geo.cloud_vertices());
     let mut counters = Counters::default();
     let stored = geo.grid.stored_count();
     counters.vertices_culled = (geo.grid.vertex_count() - stored + geo.clouds.scene_vertex_count()
@@ -175,6 +175,10 @@ pub fn render_with(scene: &Scene, view: View, culling: Culling) -> Result<Render
     let (grid, clouds, n) = (&geo.grid, &geo.clouds, geo.grid.n);
     let image = match view {
         View::Shaded => {
+            timed(&mut times, "viewport", || {
+                pipeline::vertex::viewport_transform(&mut ocean_vb, width, height);
+                pipeline::vertex::viewport_transform(&mut cloud_vb, width, height);
+            });
             let draws = shading.draws(&geo, &ocean_vb, &cloud_vb);
             let bgf = |_x: u32, y: u32| background(&bg, y);
             pipeline::draw_frame(&draws, &bgf, width, height, &mut counters, &mut times)
@@ -210,12 +214,12 @@ pub fn render_with(scene: &Scene, view: View, culling: Culling) -> Result<Render
                 &|y| background(&bg, y),
                 &[
                     WireLayer {
-                        clip: &ocean_vb.clip,
+                        clip: &ocean_vb.pos,
                         edges: &ocean_edges,
                         color: [100, 150, 200],
                     },
                     WireLayer {
-                        clip: &cloud_vb.clip,
+                        clip: &cloud_vb.pos,
                         edges: &cloud_edges,
                         color: [255, 255, 255],
                     },

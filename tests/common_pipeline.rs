@@ -29,11 +29,13 @@ pub fn draw(
     w: u32,
     h: u32,
 ) -> (Image, Counters) {
-    let vb = VertexBuffer {
-        clip,
+    let mut vb = VertexBuffer {
+        pos: clip,
         varyings: varyings.iter().flatten().copied().collect(),
         stride: 3,
+        code: Vec::new(),
     };
+    pipeline::vertex::viewport_transform(&mut vb, w, h);
     let shader = VaryingColor;
     let draws = [Draw {
         vertices: &vb,

@@ -4,7 +4,7 @@
 mod common_pipeline;
 use common_pipeline::{draw, screen_to_clip};
 use stormsea::geometry::Rng;
-use stormsea::pipeline::setup::Setup;
+use stormsea::pipeline::setup::{to_window, Setup};
 
 const W: u32 = 64;
 const H: u32 = 32;
@@ -72,7 +72,7 @@ fn every_pixel_centre_covered_exactly_once() {
         let mut count = vec![0u32; (W * H) as usize];
         let mut on_edge_samples = 0;
         for t in &tris {
-            let pos = t.map(|i| clip[i as usize]);
+            let pos = t.map(|i| to_window(clip[i as usize], W, H));
             let Ok(s) = Setup::new(pos, W, H) else {
                 continue;
             };

@@ -8,7 +8,7 @@
 
 use super::clip::{classify, Clipped};
 use super::draw::{padded, ClippedTri, Draw, PrimRef, Prims, CLIPPED};
-use super::setup::{Reject, Setup};
+use super::setup::{to_window, Reject, Setup};
 use super::stats::Counters;
 use rayon::prelude::*;
 
@@ -84,10 +84,12 @@ pub fn bin(prims: &mut Prims<'_>, width: u32, height: u32, counters: &mut Counte
             for t in start..end {
                 c.triangles_in += 1;
                 let idx = draw.indices.triangle(t).map(|i| i as usize);
-                let pos = idx.map(|i| vb.clip[i]);
-                match classify(pos, || idx.map(|i| padded(vb.varyings(i)))) {
+                let codes = idx.map(|i| vb.code[i]);
+                let clip = || idx.map(|i| vb.clip_position(i, width, height));
+                match classify(codes, clip, || idx.map(|i| padded(vb.varyings(i)))) {
                     Clipped::Culled => c.triangles_culled += 1,
                     Clipped::Inside => {
+                        let pos = idx.map(|i| vb.pos[i]);
                         if let Some(s) = set_up(pos, width, height, c) {
                             push(&mut out.lists, tiles_x, &s, (bases[d] + t) as PrimRef, c);
                         }
@@ -95,13 +97,15 @@ pub fn bin(prims: &mut Prims<'_>, width: u32, height: u32, counters: &mut Counte
                     Clipped::Polygon(fan) => {
                         c.triangles_clipped += 1;
                         for tri in fan.chunks_exact(3) {
-                            let pos = [tri[0].pos, tri[1].pos, tri[2].pos];
+                            // Clipped vertices are in front of the eye and in the guard band.
+                            let mut v = [tri[0], tri[1], tri[2]];
+                            for cv in &mut v {
+                                cv.pos = to_window(cv.pos, width, height);
+                            }
+                            let pos = v.map(|cv| cv.pos);
                             if let Some(s) = set_up(pos, width, height, c) {
                                 let r = CLIPPED | out.clipped.len() as PrimRef;
-                                out.clipped.push(ClippedTri {
-                                    draw: d as u32,
-                                    v: [tri[0], tri[1], tri[2]],
-                                });
+                                out.clipped.push(ClippedTri { draw: d as u32, v });
                                 push(&mut out.lists, tiles_x, &s, r, c);
                             }
                         }

@@ -6,7 +6,7 @@
 //! against those planes; the polygon is fanned back into triangles. Varyings are interpolated
 //! linearly in clip space, which is perspective-correct.
 
-use super::vertex::MAX_VARYINGS;
+use super::vertex::{BOTTOM, FAR, INVALID, LEFT, MAX_VARYINGS, NEAR, RIGHT, TOP, WINDOW};
 use glam::Vec4;
 
 /// Guard band half-width in NDC units.
@@ -22,9 +22,9 @@ pub struct ClipVertex {
 /// What clipping decided for one triangle.
 #[derive(Debug, PartialEq)]
 pub enum Clipped {
-    /// Wholly inside near, far and the guard band: use as is.
+    /// Every vertex in window form (inside near, far and the guard band): use as is.
     Inside,
-    /// Wholly outside one plane (or with a non-finite vertex).
+    /// Wholly outside one frustum plane (or with a non-finite vertex).
     Culled,
     /// Crossing a plane: the fan of the clipped polygon (possibly empty).
     Polygon(Vec<ClipVertex>),
@@ -37,26 +37,24 @@ fn planes(p: Vec4) -> [f32; 6] {
     [p.z + p.w, p.w - p.z, g + p.x, g - p.x, g + p.y, g - p.y]
 }
 
-/// Classifies a triangle; `vars` are fetched only when it must be clipped.
-pub fn classify(pos: [Vec4; 3], vars: impl FnOnce() -> [[f32; MAX_VARYINGS]; 3]) -> Clipped {
-    if !pos.iter().all(|p| p.is_finite()) {
+/// Classifies a triangle from its vertices' [outcodes](super::vertex::outcode). Only when it
+/// must be clipped are its clip positions (`clip`) and varyings (`vars`) fetched.
+pub fn classify(
+    codes: [u8; 3],
+    clip: impl FnOnce() -> [Vec4; 3],
+    vars: impl FnOnce() -> [[f32; MAX_VARYINGS]; 3],
+) -> Clipped {
+    let (all, any) = (
+        codes[0] & codes[1] & codes[2],
+        codes[0] | codes[1] | codes[2],
+    );
+    if any & INVALID != 0 || all & (LEFT | RIGHT | BOTTOM | TOP | NEAR | FAR) != 0 {
         return Clipped::Culled;
     }
-    // Trivial reject against the view frustum proper.
-    let out = |f: fn(Vec4) -> bool| pos.iter().all(|&p| f(p));
-    if out(|p| p.x < -p.w)
-        || out(|p| p.x > p.w)
-        || out(|p| p.y < -p.w)
-        || out(|p| p.y > p.w)
-        || out(|p| p.z < -p.w)
-        || out(|p| p.z > p.w)
-    {
-        return Clipped::Culled;
-    }
-    let d = pos.map(planes);
-    if d.iter().all(|d| d.iter().all(|&x| x >= 0.0)) && pos.iter().all(|p| p.w > 0.0) {
+    if all & WINDOW != 0 {
         return Clipped::Inside;
     }
+    let pos = clip();
     let vars = vars();
     let mut poly: Vec<ClipVertex> = (0..3)
         .map(|i| ClipVertex {

@@ -66,7 +66,7 @@ pub const CLIPPED: PrimRef = 1 << 31;
 /// "No primitive" in the visibility buffer.
 pub const NONE: PrimRef = u32::MAX;
 
-/// A triangle made by clipping, with its own vertices.
+/// A triangle made by clipping, with its own vertices (positions in window form).
 #[derive(Clone, Copy, Debug)]
 pub struct ClippedTri {
     pub draw: u32,
@@ -104,7 +104,8 @@ impl<'a> Prims<'a> {
         (d, g - self.bases[d])
     }
 
-    /// Draw number, clip positions and varyings of the three corners.
+    /// Draw number, window positions and varyings of the three corners (of a primitive that
+    /// binning kept, so all three are in window form).
     #[inline]
     pub fn fetch(&self, r: PrimRef) -> (usize, [Vec4; 3], [&[f32]; 3]) {
         if r & CLIPPED != 0 {
@@ -126,13 +127,13 @@ impl<'a> Prims<'a> {
             let vb = draw.vertices;
             (
                 d,
-                [vb.clip[a], vb.clip[b], vb.clip[c]],
+                [vb.pos[a], vb.pos[b], vb.pos[c]],
                 [vb.varyings(a), vb.varyings(b), vb.varyings(c)],
             )
         }
     }
 
-    /// Clip positions only (the rasterizer needs no varyings).
+    /// Window positions only (the rasterizer needs no varyings).
     #[inline]
     pub fn positions(&self, r: PrimRef) -> [Vec4; 3] {
         if r & CLIPPED != 0 {
@@ -143,7 +144,7 @@ impl<'a> Prims<'a> {
             let draw = &self.draws[d];
             draw.indices
                 .triangle(t)
-                .map(|i| draw.vertices.clip[i as usize])
+                .map(|i| draw.vertices.pos[i as usize])
         }
     }
 }

@@ -2,8 +2,9 @@
 //! (vertex buffer, index source, fragment shader) and a background, and returns an image.
 //!
 //! ```text
-//! vertex::run ──> bin (clip::classify, setup::Setup, tiles) ──> raster (visibility buffer,
-//! per tile, depth less) ──> shade (once per pixel, quad derivatives) ──> resolve (RGB8)
+//! vertex::run ──> vertex::viewport_transform (outcodes, window positions) ──> bin
+//! (clip::classify, setup::Setup, tiles) ──> raster (visibility buffer, per tile, depth less)
+//! ──> shade (once per pixel, quad derivatives) ──> resolve (RGB8)
 //! ```
 //!
 //! Every stage is deterministic: work is split into fixed chunks and tiles and merged in a
@@ -26,7 +27,8 @@ pub use vertex::{VertexBuffer, MAX_VARYINGS};
 
 use crate::Image;
 
-/// Rasterizes and shades `draws` over `background`: bin, raster, shade, resolve.
+/// Rasterizes and shades `draws` over `background`: bin, raster, shade, resolve. Every
+/// draw's vertices must have been through [`vertex::viewport_transform`] for this size.
 pub fn draw_frame(
     draws: &[Draw<'_>],
     background: Background<'_>,

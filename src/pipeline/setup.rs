@@ -79,6 +79,31 @@ pub enum Reject {
     NoSample,
 }
 
+/// The viewport transform: clip position (`w > 0`) to window position `(x, y, z, 1/w)` with
+/// x and y in pixels (origin top-left, y down) and `z = z_ndc * 0.5 + 0.5`.
+#[inline(always)]
+pub fn to_window(p: Vec4, width: u32, height: u32) -> Vec4 {
+    let iw = 1.0 / p.w;
+    Vec4::new(
+        (p.x * iw * 0.5 + 0.5) * width as f32,
+        (0.5 - p.y * iw * 0.5) * height as f32,
+        p.z * iw * 0.5 + 0.5,
+        iw,
+    )
+}
+
+/// The inverse of [`to_window`] (up to rounding), for the rare triangles that need clipping.
+#[inline]
+pub fn from_window(p: Vec4, width: u32, height: u32) -> Vec4 {
+    let w = 1.0 / p.w;
+    Vec4::new(
+        (p.x / width as f32 * 2.0 - 1.0) * w,
+        (1.0 - p.y / height as f32 * 2.0) * w,
+        (p.z * 2.0 - 1.0) * w,
+        w,
+    )
+}
+
 /// Nearest fixed-point value of a screen coordinate (ties up), without a libm call.
 #[inline(always)]
 fn snap(v: f32) -> i64 {
@@ -98,22 +123,19 @@ pub fn sample_x(px: i32) -> i64 {
 }
 
 impl Setup {
-    /// Sets up a triangle whose clip positions all have `w > 0` and lie inside the guard band.
-    pub fn new(clip: [Vec4; 3], width: u32, height: u32) -> Result<Setup, Reject> {
-        let (w, h) = (width as f32, height as f32);
+    /// Sets up a triangle from window positions ([`to_window`]: pixel x and y, window depth,
+    /// `1/w`), all in front of the eye and inside the guard band.
+    pub fn new(win: [Vec4; 3], width: u32, height: u32) -> Result<Setup, Reject> {
         let mut x = [0i64; 3];
         let mut y = [0i64; 3];
         let mut z = [0f32; 3];
         let mut inv_w = [0f32; 3];
         for i in 0..3 {
-            let p = clip[i];
-            let iw = 1.0 / p.w;
-            let sx = (p.x * iw * 0.5 + 0.5) * w;
-            let sy = (0.5 - p.y * iw * 0.5) * h;
-            x[i] = snap(sx);
-            y[i] = snap(sy);
-            z[i] = p.z * iw * 0.5 + 0.5;
-            inv_w[i] = iw;
+            let p = win[i];
+            x[i] = snap(p.x);
+            y[i] = snap(p.y);
+            z[i] = p.z;
+            inv_w[i] = p.w;
         }
         let mut area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
         if area == 0 {

@@ -1,5 +1,6 @@
 //! Vertex stage: runs a vertex shader over every vertex of a draw, in parallel, into a
-//! [`VertexBuffer`] of clip positions and varyings.
+//! [`VertexBuffer`] of clip positions and varyings; then [`viewport_transform`] projects
+//! each position once, for setup, and records where it lies in an outcode.
 //!
 //! A shader returns `None` for a vertex it culls (for example one that only feeds triangles
 //! wholly outside the frustum); its clip position is stored as NaN and setup drops every
@@ -11,21 +12,88 @@ use rayon::prelude::*;
 /// Most varyings (floats) a vertex may carry.
 pub const MAX_VARYINGS: usize = 8;
 
-/// Post-transform vertices: clip positions and `stride` varyings per vertex.
+/// Post-transform vertices: positions and `stride` varyings per vertex.
+///
+/// `pos` holds clip positions as the vertex stage writes them. After [`viewport_transform`],
+/// `code` has one [`outcode`] per vertex and every vertex whose code has [`WINDOW`] holds its
+/// window position instead (`x, y` in pixels, window depth, `1/w`); the others keep their clip
+/// position.
 #[derive(Clone, Debug, Default)]
 pub struct VertexBuffer {
-    pub clip: Vec<Vec4>,
+    pub pos: Vec<Vec4>,
     pub varyings: Vec<f32>,
     pub stride: usize,
+    pub code: Vec<u8>,
+}
+
+/// Outcode bits: outside the frustum's left, right, bottom, top, near and far planes.
+pub const LEFT: u8 = 1;
+pub const RIGHT: u8 = 2;
+pub const BOTTOM: u8 = 4;
+pub const TOP: u8 = 8;
+pub const NEAR: u8 = 16;
+pub const FAR: u8 = 32;
+/// The position is in window form: in front of the eye, between near and far, inside the
+/// guard band.
+pub const WINDOW: u8 = 64;
+/// Not a finite position (a culled vertex): every triangle using it is dropped.
+pub const INVALID: u8 = 128;
+
+/// The outcode of a clip position.
+#[inline]
+pub fn outcode(p: Vec4) -> u8 {
+    if !p.is_finite() {
+        return INVALID;
+    }
+    let mut c = 0;
+    c |= LEFT * (p.x < -p.w) as u8;
+    c |= RIGHT * (p.x > p.w) as u8;
+    c |= BOTTOM * (p.y < -p.w) as u8;
+    c |= TOP * (p.y > p.w) as u8;
+    c |= NEAR * (p.z < -p.w) as u8;
+    c |= FAR * (p.z > p.w) as u8;
+    let g = super::clip::GUARD * p.w;
+    if c & (NEAR | FAR) == 0 && p.w > 0.0 && p.x.abs() <= g && p.y.abs() <= g {
+        c |= WINDOW;
+    }
+    c
+}
+
+/// The viewport transform, in place and in parallel: outcodes, and window positions for the
+/// vertices that have them.
+pub fn viewport_transform(vb: &mut VertexBuffer, width: u32, height: u32) {
+    vb.code = vec![0; vb.pos.len()];
+    vb.pos
+        .par_chunks_mut(4096)
+        .zip(vb.code.par_chunks_mut(4096))
+        .for_each(|(pos, code)| {
+            for (p, c) in pos.iter_mut().zip(code) {
+                *c = outcode(*p);
+                if *c & WINDOW != 0 {
+                    *p = super::setup::to_window(*p, width, height);
+                }
+            }
+        });
 }
 
 impl VertexBuffer {
     pub fn len(&self) -> usize {
-        self.clip.len()
+        self.pos.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.clip.is_empty()
+        self.pos.is_empty()
+    }
+
+    /// The clip position of vertex `i` (after [`viewport_transform`], rebuilt from window
+    /// form where needed, up to rounding).
+    #[inline]
+    pub fn clip_position(&self, i: usize, width: u32, height: u32) -> Vec4 {
+        if self.code.get(i).is_some_and(|&c| c & WINDOW != 0) {
+            super::setup::from_window(self.pos[i], width, height)
+        } else {
+            self.pos[i]
+        }
     }
 
     #[inline]
@@ -67,9 +135,10 @@ where
             }
         });
     VertexBuffer {
-        clip,
+        pos: clip,
         varyings,
         stride,
+        code: Vec::new(),
     }
 }
 
@@ -97,8 +166,9 @@ where
     rows.into_par_iter()
         .for_each_init(&init, |state, (r, c, v)| shader(state, r, c, v));
     VertexBuffer {
-        clip,
+        pos: clip,
         varyings,
         stride,
+        code: Vec::new(),
     }
 }
