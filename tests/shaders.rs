@@ -300,5 +300,37 @@ fn eight_lanes_agree_with_one_lane() {
                 close3(gn, n, 1e-5);
             }
         }
+        // The whole of ocean.vert main: clip position and varyings, one lane vs eight.
+        use stormsea::shaders::ocean_vertex::{ocean_vertex, ocean_vertex_lanes};
+        let view = Mat4::look_at_rh(
+            Vec3::new(0.0, 100.0, 600.0),
+            Vec3::new(20.0, 100.0, 0.0),
+            Vec3::Y,
+        );
+        let proj = Mat4::perspective_rh_gl(1.047, 16.0 / 9.0, 0.1, 3000.0);
+        let u = OceanVertexUniforms::new(&preset.scene(), view, proj, -1000.0, 1000.0);
+        let xs: [f32; 8] = std::array::from_fn(|k| -300.0 + 77.7 * k as f32);
+        let ys = [3.0f32; 8];
+        let (c8, v8) = ocean_vertex_lanes(&u, &mut rows, F8::new(xs), F8::new(ys), -150.0);
+        for k in 0..F8::LANES {
+            let (c, v) = ocean_vertex(&u, &mut rows, Vec3::new(xs[k], ys[k], -150.0));
+            let lane = |a: F8| a.to_array()[k];
+            close3(
+                Vec3::new(lane(c8[0]), lane(c8[1]), lane(c8[3])),
+                Vec3::new(c.x, c.y, c.w),
+                2e-3,
+            );
+            close3(
+                Vec3::new(lane(v8[0]), lane(v8[1]), lane(v8[2])),
+                v.view_pos,
+                2e-3,
+            );
+            close3(
+                Vec3::new(lane(v8[3]), lane(v8[4]), lane(v8[5])),
+                v.view_normal,
+                1e-5,
+            );
+            assert!(close(lane(v8[6]), v.wave_height, 1e-3));
+        }
     }
 }

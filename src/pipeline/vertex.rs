@@ -107,17 +107,6 @@ pub fn run<F>(count: usize, stride: usize, shader: F) -> VertexBuffer
 where
     F: Fn(usize, &mut [f32]) -> Option<Vec4> + Sync,
 {
-    run_with(count, stride, || (), |_, i, out| shader(i, out))
-}
-
-/// Like [`run`], with scratch state: each worker's chunk of consecutive vertices gets a fresh
-/// `init()`, which the shader may use to carry work from one vertex to the next. The output
-/// must not depend on the state (chunk boundaries are an implementation detail).
-pub fn run_with<S, I, F>(count: usize, stride: usize, init: I, shader: F) -> VertexBuffer
-where
-    I: Fn() -> S + Sync,
-    F: Fn(&mut S, usize, &mut [f32]) -> Option<Vec4> + Sync,
-{
     assert!(stride <= MAX_VARYINGS, "at most {MAX_VARYINGS} varyings");
     let mut clip = vec![Vec4::ZERO; count];
     let mut varyings = vec![0.0f32; count * stride];
@@ -127,11 +116,10 @@ where
         .zip(varyings.par_chunks_mut(CHUNK * st))
         .enumerate()
         .for_each(|(c, (clip, var))| {
-            let mut state = init();
             for (k, out) in clip.iter_mut().enumerate() {
                 let i = c * CHUNK + k;
                 let v = &mut var[k * stride..(k + 1) * stride];
-                *out = shader(&mut state, i, v).unwrap_or(Vec4::NAN);
+                *out = shader(i, v).unwrap_or(Vec4::NAN);
             }
         });
     VertexBuffer {

@@ -161,12 +161,6 @@ pub struct OceanVaryings {
 impl OceanVaryings {
     pub const COUNT: usize = 7;
 
-    pub fn write(&self, out: &mut [f32]) {
-        out[..3].copy_from_slice(&self.view_pos.to_array());
-        out[3..6].copy_from_slice(&self.view_normal.to_array());
-        out[6] = self.wave_height;
-    }
-
     pub fn read(v: &[f32]) -> Self {
         OceanVaryings {
             view_pos: Vec3::new(v[0], v[1], v[2]),
