@@ -37,6 +37,13 @@ pub fn draw_frame(
     counters: &mut Counters,
     times: &mut StageTimes,
 ) -> Image {
+    for d in draws {
+        assert_eq!(
+            d.vertices.code.len(),
+            d.vertices.pos.len(),
+            "draw_frame needs vertex::viewport_transform run on every vertex buffer first"
+        );
+    }
     let mut prims = Prims::new(draws);
     let bins = timed(times, "setup+bin", || {
         bin::bin(&mut prims, width, height, counters)
