@@ -2,7 +2,8 @@
 //! the background, drawn with tiny-skia. Layers draw in order (ocean, then clouds) without a
 //! depth test, as line draws over a cleared frame.
 
-use crate::pipeline::clip::GUARD;
+use crate::pipeline::clip::planes;
+use crate::pipeline::setup::to_window;
 use crate::Image;
 use glam::{Vec3, Vec4};
 use tiny_skia::{Color, Paint, PathBuilder, Pixmap, PremultipliedColorU8, Stroke, Transform};
@@ -25,11 +26,8 @@ fn clip_segment(mut a: Vec4, mut b: Vec4) -> Option<(Vec4, Vec4)> {
     if !a.is_finite() || !b.is_finite() {
         return None;
     }
-    let planes = |p: Vec4| {
-        let g = GUARD * p.w;
-        [p.z + p.w, g + p.x, g - p.x, g + p.y, g - p.y]
-    };
-    for k in 0..5 {
+    // Near and the guard band; lines are not clipped at the far plane.
+    for k in [0, 2, 3, 4, 5] {
         let (da, db) = (planes(a)[k], planes(b)[k]);
         if da < 0.0 && db < 0.0 {
             return None;
@@ -64,7 +62,10 @@ pub fn wireframe(
         row.fill(px);
     }
     let (w, h) = (width as f32, height as f32);
-    let screen = |p: Vec4| ((p.x / p.w * 0.5 + 0.5) * w, (0.5 - p.y / p.w * 0.5) * h);
+    let screen = |p: Vec4| {
+        let s = to_window(p, width, height);
+        (s.x, s.y)
+    };
     let stroke = Stroke {
         width: 0.0,
         ..Stroke::default()

@@ -6,7 +6,7 @@
 //! against those planes; the polygon is fanned back into triangles. Varyings are interpolated
 //! linearly in clip space, which is perspective-correct.
 
-use super::vertex::{BOTTOM, FAR, INVALID, LEFT, MAX_VARYINGS, NEAR, RIGHT, TOP, WINDOW};
+use super::vertex::MAX_VARYINGS;
 use glam::Vec4;
 
 /// Guard band half-width in NDC units.
@@ -30,14 +30,48 @@ pub enum Clipped {
     Polygon(Vec<ClipVertex>),
 }
 
-/// Plane distances: >= 0 is inside. Near, far, then the guard band.
+/// Outcode bits: outside the frustum's left, right, bottom, top, near and far planes.
+pub const LEFT: u8 = 1;
+pub const RIGHT: u8 = 2;
+pub const BOTTOM: u8 = 4;
+pub const TOP: u8 = 8;
+pub const NEAR: u8 = 16;
+pub const FAR: u8 = 32;
+/// The position is in window form: in front of the eye, between near and far, inside the
+/// guard band.
+pub const WINDOW: u8 = 64;
+/// Not a finite position (a culled vertex): every triangle using it is dropped.
+pub const INVALID: u8 = 128;
+
+/// The outcode of a clip position.
 #[inline]
-fn planes(p: Vec4) -> [f32; 6] {
+pub fn outcode(p: Vec4) -> u8 {
+    if !p.is_finite() {
+        return INVALID;
+    }
+    let mut c = 0;
+    c |= LEFT * (p.x < -p.w) as u8;
+    c |= RIGHT * (p.x > p.w) as u8;
+    c |= BOTTOM * (p.y < -p.w) as u8;
+    c |= TOP * (p.y > p.w) as u8;
+    c |= NEAR * (p.z < -p.w) as u8;
+    c |= FAR * (p.z > p.w) as u8;
+    // Window form needs what setup needs: inside near, far and the guard band, w > 0.
+    if p.w > 0.0 && planes(p).iter().all(|&d| d >= 0.0) {
+        c |= WINDOW;
+    }
+    c
+}
+
+/// Plane distances: >= 0 is inside. Near, far, then the guard band (left, right, bottom,
+/// top).
+#[inline]
+pub fn planes(p: Vec4) -> [f32; 6] {
     let g = GUARD * p.w;
     [p.z + p.w, p.w - p.z, g + p.x, g - p.x, g + p.y, g - p.y]
 }
 
-/// Classifies a triangle from its vertices' [outcodes](super::vertex::outcode). Only when it
+/// Classifies a triangle from its vertices' [outcodes](outcode). Only when it
 /// must be clipped are its clip positions (`clip`) and varyings (`vars`) fetched.
 pub fn classify(
     codes: [u8; 3],

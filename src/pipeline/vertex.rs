@@ -15,7 +15,8 @@ pub const MAX_VARYINGS: usize = 8;
 /// Post-transform vertices: positions and `stride` varyings per vertex.
 ///
 /// `pos` holds clip positions as the vertex stage writes them. After [`viewport_transform`],
-/// `code` has one [`outcode`] per vertex and every vertex whose code has [`WINDOW`] holds its
+/// `code` has one [`outcode`](super::clip::outcode) per vertex and every vertex whose code has
+/// [`WINDOW`](super::clip::WINDOW) holds its
 /// window position instead (`x, y` in pixels, window depth, `1/w`); the others keep their clip
 /// position.
 #[derive(Clone, Debug, Default)]
@@ -24,39 +25,6 @@ pub struct VertexBuffer {
     pub varyings: Vec<f32>,
     pub stride: usize,
     pub code: Vec<u8>,
-}
-
-/// Outcode bits: outside the frustum's left, right, bottom, top, near and far planes.
-pub const LEFT: u8 = 1;
-pub const RIGHT: u8 = 2;
-pub const BOTTOM: u8 = 4;
-pub const TOP: u8 = 8;
-pub const NEAR: u8 = 16;
-pub const FAR: u8 = 32;
-/// The position is in window form: in front of the eye, between near and far, inside the
-/// guard band.
-pub const WINDOW: u8 = 64;
-/// Not a finite position (a culled vertex): every triangle using it is dropped.
-pub const INVALID: u8 = 128;
-
-/// The outcode of a clip position.
-#[inline]
-pub fn outcode(p: Vec4) -> u8 {
-    if !p.is_finite() {
-        return INVALID;
-    }
-    let mut c = 0;
-    c |= LEFT * (p.x < -p.w) as u8;
-    c |= RIGHT * (p.x > p.w) as u8;
-    c |= BOTTOM * (p.y < -p.w) as u8;
-    c |= TOP * (p.y > p.w) as u8;
-    c |= NEAR * (p.z < -p.w) as u8;
-    c |= FAR * (p.z > p.w) as u8;
-    let g = super::clip::GUARD * p.w;
-    if c & (NEAR | FAR) == 0 && p.w > 0.0 && p.x.abs() <= g && p.y.abs() <= g {
-        c |= WINDOW;
-    }
-    c
 }
 
 /// The viewport transform, in place and in parallel: outcodes, and window positions for the
@@ -68,8 +36,8 @@ pub fn viewport_transform(vb: &mut VertexBuffer, width: u32, height: u32) {
         .zip(vb.code.par_chunks_mut(4096))
         .for_each(|(pos, code)| {
             for (p, c) in pos.iter_mut().zip(code) {
-                *c = outcode(*p);
-                if *c & WINDOW != 0 {
+                *c = super::clip::outcode(*p);
+                if *c & super::clip::WINDOW != 0 {
                     *p = super::setup::to_window(*p, width, height);
                 }
             }
@@ -89,7 +57,11 @@ impl VertexBuffer {
     /// form where needed, up to rounding).
     #[inline]
     pub fn clip_position(&self, i: usize, width: u32, height: u32) -> Vec4 {
-        if self.code.get(i).is_some_and(|&c| c & WINDOW != 0) {
+        if self
+            .code
+            .get(i)
+            .is_some_and(|&c| c & super::clip::WINDOW != 0)
+        {
             super::setup::from_window(self.pos[i], width, height)
         } else {
             self.pos[i]
