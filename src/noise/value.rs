@@ -92,12 +92,12 @@ fn blend(a: f32, b: f32, c: f32, d: f32, f: Vec2) -> f32 {
 
 /// The blend weight `f*f*(3-2f)`.
 #[inline(always)]
-fn smooth(f: f32) -> f32 {
-    f * f * (3.0 - 2.0 * f)
+fn smooth<L: Lane>(f: L) -> L {
+    f * f * (L::splat(3.0) - L::splat(2.0) * f)
 }
 
 #[inline(always)]
-fn lerp(a: f32, b: f32, t: f32) -> f32 {
+fn lerp<L: Lane>(a: L, b: L, t: L) -> L {
     a + (b - a) * t
 }
 
@@ -258,9 +258,7 @@ impl LatticeRow {
                 _ => self.outside(lattice, ix),
             }
         });
-        let t = x - fx;
-        let u = t * t * (L::splat(3.0) - L::splat(2.0) * t);
-        a + (b - a) * u
+        lerp(a, b, smooth(x - fx))
     }
 
     #[cold]
