@@ -13,6 +13,7 @@
 
 use crate::lane::{sin_cos_poly, Lane, F8, V2};
 use crate::noise::{of_noise1, of_noise2_lanes, of_noise3_lanes};
+use crate::pipeline::vertex::split_by_lens;
 use crate::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -180,8 +181,10 @@ impl OceanGrid {
         };
         let stage1 = Stage1::new(scene);
         let coords: Vec<f32> = (0..n).map(|i| grid.coord(i)).collect();
-        let rows = split_rows(&mut grid.heights, &grid.spans);
-        rows.into_par_iter().for_each(|(z, span, row)| {
+        let spans = &grid.spans;
+        let rows = split_by_lens(&mut grid.heights, spans.iter().map(RowSpan::len));
+        rows.into_par_iter().enumerate().for_each(|(z, row)| {
+            let span = spans[z];
             // Eight columns at a time; the last group repeats its final column.
             let pz = F8::splat(coords[z]);
             let last = span.hi as usize - 1;
@@ -195,18 +198,6 @@ impl OceanGrid {
         });
         grid
     }
-}
-
-/// Splits a buffer laid out by `spans` into one mutable slice per row: `(z, span, slice)`.
-fn split_rows<'a, T>(buf: &'a mut [T], spans: &[RowSpan]) -> Vec<(usize, RowSpan, &'a mut [T])> {
-    let mut out = Vec::with_capacity(spans.len());
-    let mut rest = buf;
-    for (z, &span) in spans.iter().enumerate() {
-        let (row, tail) = std::mem::take(&mut rest).split_at_mut(span.len());
-        out.push((z, span, row));
-        rest = tail;
-    }
-    out
 }
 
 /// Stage 1 of SCENE.md ("Displacement, stage 1"), with the per-wave constants hoisted.

@@ -102,6 +102,18 @@ where
     }
 }
 
+/// Cuts `buf` into consecutive slices of the given lengths (their sum must not exceed it).
+pub fn split_by_lens<T>(buf: &mut [T], lens: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+    let mut out = Vec::with_capacity(lens.size_hint().0);
+    let mut rest = buf;
+    for len in lens {
+        let (row, tail) = std::mem::take(&mut rest).split_at_mut(len);
+        out.push(row);
+        rest = tail;
+    }
+    out
+}
+
 /// Shades vertices in consecutive rows of the given lengths (the buffer holds their sum):
 /// the shader gets the row's number and its clip positions and varyings to fill, so it can
 /// shade several vertices at once. Rows run in parallel, each worker with its own `init()`
@@ -115,16 +127,13 @@ where
     let count: usize = lens.iter().sum();
     let mut clip = vec![Vec4::ZERO; count];
     let mut varyings = vec![0.0f32; count * stride];
-    let mut rows = Vec::with_capacity(lens.len());
-    let (mut c_rest, mut v_rest) = (&mut clip[..], &mut varyings[..]);
-    for (r, &len) in lens.iter().enumerate() {
-        let (c, ct) = std::mem::take(&mut c_rest).split_at_mut(len);
-        let (v, vt) = std::mem::take(&mut v_rest).split_at_mut(len * stride);
-        rows.push((r, c, v));
-        (c_rest, v_rest) = (ct, vt);
-    }
-    rows.into_par_iter()
-        .for_each_init(&init, |state, (r, c, v)| shader(state, r, c, v));
+    let c_rows = split_by_lens(&mut clip, lens.iter().copied());
+    let v_rows = split_by_lens(&mut varyings, lens.iter().map(|&l| l * stride));
+    c_rows
+        .into_par_iter()
+        .zip(v_rows)
+        .enumerate()
+        .for_each_init(&init, |state, (r, (c, v))| shader(state, r, c, v));
     VertexBuffer {
         pos: clip,
         varyings,
