@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::Vec3;
-use stormsea::pipeline::{bin, raster, resolve, shade, Counters, Prims};
+use stormsea::pipeline::{bin, raster, shade, Prims};
 use stormsea::render::{Geometry, Shading};
 use stormsea::shaders::background::background;
 use stormsea::{render, Preset, Scene, View};
@@ -42,28 +42,23 @@ fn stages(c: &mut Criterion) {
     stormsea::pipeline::vertex::viewport_transform(&mut clouds, w, h);
     let shading = Shading::new(&s, &geo.camera);
     let draws = shading.draws(&geo, &ocean, &clouds);
-    g.bench_function("setup-bin/1920x1080", |b| {
+    g.bench_function("bin/1920x1080", |b| b.iter(|| bin::bin(&draws)));
+    let mut prims = Prims::new(&draws);
+    let chunks = bin::bin(&draws);
+    g.bench_function("setup-raster/1920x1080", |b| {
         b.iter(|| {
-            let mut prims = Prims::new(&draws);
-            bin::bin(&mut prims, w, h, &mut Counters::default())
+            let vis = raster::VisBuffer::new(w, h);
+            raster::raster(&draws, &prims.bases, &chunks, &vis)
         })
     });
-    let mut prims = Prims::new(&draws);
-    let bins = bin::bin(&mut prims, w, h, &mut Counters::default());
-    g.bench_function("raster/1920x1080", |b| {
-        b.iter(|| raster::raster(&prims, &bins, w, h))
-    });
-    let tiles = raster::raster(&prims, &bins, w, h);
+    let vis = raster::VisBuffer::new(w, h);
+    prims.clipped = raster::raster(&draws, &prims.bases, &chunks, &vis).clipped;
     let bg = shading.background;
     let bgf = move |_x: u32, y: u32| -> Vec3 { background(&bg, y) };
     g.bench_function("shade/1920x1080", |b| {
-        b.iter(|| shade::shade(&prims, &tiles, &bgf, w, h))
+        b.iter(|| shade::shade(&prims, &vis, &bgf))
     });
-    let colors = shade::shade(&prims, &tiles, &bgf, w, h);
-    g.bench_function("resolve/1920x1080", |b| {
-        b.iter(|| resolve::resolve(&tiles, &colors, w, h))
-    });
-    let image = resolve::resolve(&tiles, &colors, w, h);
+    let (image, _) = shade::shade(&prims, &vis, &bgf);
     g.bench_function("encode/1920x1080", |b| {
         b.iter(|| stormsea::output::encode_png(&image).unwrap())
     });

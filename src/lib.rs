@@ -8,9 +8,9 @@
 //!
 //! ```text
 //! scene (TOML, presets) ──> geometry (ocean grid + stage 1, clouds, camera, culling blocks)
-//!   ──> vertex stage (shaders::ocean_vertex, shaders::cloud) ──> clip/setup + binning
-//!   ──> rasterization (visibility buffer per tile) ──> fragment shading (shaders::*)
-//!   ──> resolve (RGB8) ──> output (PNG, wireframe)
+//!   ──> vertex stage (shaders::ocean_vertex, shaders::cloud) ──> binning (chunks)
+//!   ──> clip/setup + rasterization (one visibility buffer) ──> fragment shading
+//!   (shaders::*) ──> resolve (RGB8) ──> output (PNG, wireframe)
 //! ```
 //!
 //! ```no_run

@@ -106,8 +106,8 @@ fn run_render(a: RenderArgs) -> Result<(), Error> {
         eprintln!(
             "vertices: {} shaded, {} culled\n\
              triangles: {} in, {} culled, {} clipped, {} degenerate, {} cover no sample, {} set up\n\
-             binning: {} tile entries over {} tiles\n\
-             samples: {} fragments, {} failed depth, {} pixels shaded",
+             binning: {} chunks\n\
+             samples: {} fragments, {} pixels shaded ({:.1} fragments per shaded pixel)",
             c.vertices_shaded,
             c.vertices_culled,
             c.triangles_in,
@@ -116,11 +116,10 @@ fn run_render(a: RenderArgs) -> Result<(), Error> {
             c.triangles_degenerate,
             c.triangles_no_sample,
             c.triangles_set_up,
-            c.bin_entries,
-            c.tiles,
+            c.chunks,
             c.fragments,
-            c.depth_rejected,
-            c.pixels_shaded
+            c.pixels_shaded,
+            c.fragments as f64 / c.pixels_shaded.max(1) as f64
         );
     }
     eprintln!(

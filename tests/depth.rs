@@ -65,3 +65,33 @@ fn depth_interpolates_across_a_slanted_triangle() {
         assert_eq!(p[0] == 255, expect_slant, "column {x}: {p:?}");
     }
 }
+
+#[test]
+fn equal_depth_keeps_the_first_drawn_across_reordered_chunks() {
+    // The rasterizer takes chunks nearest first. Chunk 0 looks far (its sampled triangles
+    // are degenerate ones at NDC depth 0.8) and holds red at depth 0.25; chunk 1 looks near
+    // (-0.8) and holds green at the same depth, so green is rasterized first. Red was
+    // submitted first and must stay, as with in-order `less`.
+    use stormsea::pipeline::bin::CHUNK;
+    let red = [1.0, 0.0, 0.0];
+    let green = [0.0, 1.0, 0.0];
+    let (mut clip, quad_red) = quad(0.25, 0);
+    let (c2, quad_green) = quad(0.25, 4);
+    clip.extend(c2);
+    let mut vars = vec![red; 4];
+    vars.extend(vec![green; 4]);
+    let far = clip.len() as u32;
+    clip.push(screen_to_clip(3.0, 3.0, 0.8, W, H));
+    let near = far + 1;
+    clip.push(screen_to_clip(3.0, 3.0, -0.8, W, H));
+    vars.extend([[0.0; 3], [0.0; 3]]);
+    let mut tris = vec![[far; 3]; 2 * CHUNK];
+    tris[1..3].copy_from_slice(&quad_red);
+    tris[CHUNK..].fill([near; 3]);
+    tris[CHUNK + 1..CHUNK + 3].copy_from_slice(&quad_green);
+    let (img, c) = draw(clip, vars, tris, W, H);
+    assert_eq!(c.chunks, 2);
+    assert_eq!(c.triangles_degenerate, 2 * CHUNK as u64 - 4);
+    assert_eq!(img.pixel(7, 9), [255, 0, 0]);
+    assert_eq!(img.pixel(1, 14), [255, 0, 0]);
+}

@@ -111,7 +111,6 @@ fn rasterizer_fragments_match_exact_coverage() {
         let vars = vec![[1.0, 1.0, 1.0]; clip.len()];
         let (img, c) = draw(clip, vars, tris, W, H);
         assert_eq!(c.fragments, (W * H) as u64, "seed {seed}");
-        assert_eq!(c.depth_rejected, 0, "seed {seed}");
         assert_eq!(c.pixels_shaded, (W * H) as u64, "seed {seed}");
         assert!(
             img.data.iter().all(|&v| v == 255),

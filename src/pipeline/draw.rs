@@ -58,17 +58,34 @@ pub struct Draw<'a> {
     pub shader: &'a dyn FragmentShader,
 }
 
-/// Reference to a primitive: global triangle number (draw bases added), or, with
-/// [`CLIPPED`] set, an index into the clipped-triangle store.
+/// Reference to a primitive, ordered as submitted: triangle `t` (global number, draw bases
+/// added) is `t << 3`; the pieces that clipping cut from it are `(t << 3) | (1 + k)`. Comparing
+/// references therefore compares submission order, which is what lets the rasterizer resolve
+/// depth ties exactly whatever order it processes triangles in.
 pub type PrimRef = u32;
-/// Flag of a [`PrimRef`] that names a clipped triangle.
-pub const CLIPPED: PrimRef = 1 << 31;
+/// Bits of a [`PrimRef`] below the triangle number.
+pub const PIECE_BITS: u32 = 3;
+/// Most triangles one frame may submit (references must stay below [`NONE`]).
+pub const MAX_TRIANGLES: usize = (1 << (32 - PIECE_BITS)) - 1;
 /// "No primitive" in the visibility buffer.
 pub const NONE: PrimRef = u32::MAX;
+
+/// Reference of unclipped global triangle `t`.
+#[inline]
+pub fn triangle_ref(t: usize) -> PrimRef {
+    (t as PrimRef) << PIECE_BITS
+}
+
+/// Whether a reference names a piece made by clipping.
+#[inline]
+pub fn is_clipped(r: PrimRef) -> bool {
+    r & ((1 << PIECE_BITS) - 1) != 0
+}
 
 /// A triangle made by clipping, with its own vertices (positions in window form).
 #[derive(Clone, Copy, Debug)]
 pub struct ClippedTri {
+    pub r: PrimRef,
     pub draw: u32,
     pub v: [ClipVertex; 3],
 }
@@ -78,10 +95,14 @@ pub struct Prims<'a> {
     pub draws: &'a [Draw<'a>],
     /// First global triangle number of each draw.
     pub bases: Vec<usize>,
+    /// Clipped pieces, sorted by reference.
     pub clipped: Vec<ClippedTri>,
 }
 
 impl<'a> Prims<'a> {
+    /// # Panics
+    /// If the draws hold more than [`MAX_TRIANGLES`] triangles (scene validation keeps every
+    /// scene far below it).
     pub fn new(draws: &'a [Draw<'a>]) -> Self {
         let mut bases = Vec::with_capacity(draws.len());
         let mut acc = 0;
@@ -89,6 +110,10 @@ impl<'a> Prims<'a> {
             bases.push(acc);
             acc += d.indices.triangle_count();
         }
+        assert!(
+            acc <= MAX_TRIANGLES,
+            "{acc} triangles, at most {MAX_TRIANGLES}"
+        );
         Prims {
             draws,
             bases,
@@ -96,20 +121,25 @@ impl<'a> Prims<'a> {
         }
     }
 
-    /// Draw number and local triangle of a global (unclipped) reference.
+    /// Draw number and local triangle of an unclipped reference.
     #[inline]
     pub fn locate(&self, r: PrimRef) -> (usize, usize) {
-        let g = r as usize;
+        let g = (r >> PIECE_BITS) as usize;
         let d = self.bases.partition_point(|&b| b <= g) - 1;
         (d, g - self.bases[d])
     }
 
+    fn clipped_tri(&self, r: PrimRef) -> &ClippedTri {
+        let i = self.clipped.partition_point(|c| c.r < r);
+        &self.clipped[i]
+    }
+
     /// Draw number, window positions and varyings of the three corners (of a primitive that
-    /// binning kept, so all three are in window form).
+    /// the rasterizer kept, so all three are in window form).
     #[inline]
     pub fn fetch(&self, r: PrimRef) -> (usize, [Vec4; 3], [&[f32]; 3]) {
-        if r & CLIPPED != 0 {
-            let c = &self.clipped[(r & !CLIPPED) as usize];
+        if is_clipped(r) {
+            let c = self.clipped_tri(r);
             let stride = self.draws[c.draw as usize].vertices.stride;
             (
                 c.draw as usize,
@@ -130,21 +160,6 @@ impl<'a> Prims<'a> {
                 [vb.pos[a], vb.pos[b], vb.pos[c]],
                 [vb.varyings(a), vb.varyings(b), vb.varyings(c)],
             )
-        }
-    }
-
-    /// Window positions only (the rasterizer needs no varyings).
-    #[inline]
-    pub fn positions(&self, r: PrimRef) -> [Vec4; 3] {
-        if r & CLIPPED != 0 {
-            let c = &self.clipped[(r & !CLIPPED) as usize];
-            [c.v[0].pos, c.v[1].pos, c.v[2].pos]
-        } else {
-            let (d, t) = self.locate(r);
-            let draw = &self.draws[d];
-            draw.indices
-                .triangle(t)
-                .map(|i| draw.vertices.pos[i as usize])
         }
     }
 }

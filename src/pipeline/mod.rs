@@ -2,13 +2,14 @@
 //! (vertex buffer, index source, fragment shader) and a background, and returns an image.
 //!
 //! ```text
-//! vertex::run ──> vertex::viewport_transform (outcodes, window positions) ──> bin
-//! (clip::classify, setup::Setup, tiles) ──> raster (visibility buffer, per tile, depth less)
-//! ──> shade (once per pixel, quad derivatives) ──> resolve (RGB8)
+//! vertex::run ──> vertex::viewport_transform (outcodes, window positions) ──> bin (chunks,
+//! near first) ──> raster (clip::classify, setup::Setup, visibility buffer: depth less, ties
+//! by submission order) ──> shade (once per pixel, quad derivatives; resolve::to_unorm8)
 //! ```
 //!
-//! Every stage is deterministic: work is split into fixed chunks and tiles and merged in a
-//! fixed order, so the image is byte-identical for any thread count.
+//! Every stage is deterministic: the visibility buffer keeps an order-independent minimum
+//! and everything else is split into fixed pieces merged in a fixed order, so the image is
+//! byte-identical for any thread count.
 
 pub mod bin;
 pub mod clip;
@@ -27,7 +28,7 @@ pub use vertex::{VertexBuffer, MAX_VARYINGS};
 
 use crate::Image;
 
-/// Rasterizes and shades `draws` over `background`: bin, raster, shade, resolve. Every
+/// Rasterizes and shades `draws` over `background`: bin, raster, shade. Every
 /// draw's vertices must have been through [`vertex::viewport_transform`] for this size.
 pub fn draw_frame(
     draws: &[Draw<'_>],
@@ -45,21 +46,15 @@ pub fn draw_frame(
         );
     }
     let mut prims = Prims::new(draws);
-    let bins = timed(times, "setup+bin", || {
-        bin::bin(&mut prims, width, height, counters)
+    let chunks = timed(times, "bin", || bin::bin(draws));
+    counters.chunks = chunks.len() as u64;
+    let vis = raster::VisBuffer::new(width, height);
+    let out = timed(times, "setup+raster", || {
+        raster::raster(draws, &prims.bases, &chunks, &vis)
     });
-    let tiles = timed(times, "raster", || {
-        raster::raster(&prims, &bins, width, height)
-    });
-    for t in &tiles {
-        counters.add(&t.counters);
-        counters.pixels_shaded += t.ids.iter().filter(|&&r| r != draw::NONE).count() as u64;
-    }
-    drop(bins);
-    let colors = timed(times, "shade", || {
-        shade::shade(&prims, &tiles, background, width, height)
-    });
-    timed(times, "resolve", || {
-        resolve::resolve(&tiles, &colors, width, height)
-    })
+    counters.add(&out.counters);
+    prims.clipped = out.clipped;
+    let (image, covered) = timed(times, "shade", || shade::shade(&prims, &vis, background));
+    counters.pixels_shaded = covered;
+    image
 }

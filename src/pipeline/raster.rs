@@ -1,97 +1,263 @@
-//! Rasterization into a visibility buffer, one tile at a time.
+//! Clip, set up and rasterize into a visibility buffer.
 //!
-//! For each primitive of a tile, in submission order, every covered sample (fill rule of
-//! [`Setup`]) is depth-tested with `less` against the tile's depth (cleared to 1.0, as
-//! glClearDepth) and, on success, its depth and primitive reference are written. The result
-//! per pixel is exactly what a forward renderer with depth test `less` and depth writes on
-//! would keep, so shading can run once per pixel afterwards.
+//! Threads take [`Chunk`]s in turn; each triangle is classified (culled, inside, clipped), set
+//! up once ([`Setup`]) and every sample it covers (fill rule of [`Setup`]) is depth-tested
+//! against the frame's visibility buffer.
+//!
+//! The buffer keeps, per sample, the least `(depth, reference)` pair packed in one `u64`:
+//! window depth first (cleared to 1.0, as glClearDepth; only `depth < 1` passes), then the
+//! [`PrimRef`], which orders primitives as submitted. That is exactly what a forward renderer
+//! with depth test `less` keeps (the nearest fragment, and among equally near ones the first
+//! submitted), but as a minimum it does not depend on the order fragments arrive in, so
+//! threads update it with atomic `fetch_min` and the result is the same for any thread count
+//! and any schedule.
 
-use super::bin::{Bins, TILE};
-use super::draw::{PrimRef, Prims, NONE};
-use super::setup::Setup;
+use super::bin::Chunk;
+use super::clip::{classify, Clipped};
+use super::draw::{padded, triangle_ref, ClippedTri, Draw, PrimRef, NONE, PIECE_BITS};
+use super::setup::{to_window, Reject, Setup};
 use super::stats::Counters;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
-/// The visibility buffer of one tile.
-pub struct TileVis {
-    pub x0: u32,
-    pub y0: u32,
-    pub w: u32,
-    pub h: u32,
-    pub depth: Vec<f32>,
-    pub ids: Vec<PrimRef>,
+/// Maps a depth to a `u32` whose unsigned order is the float order (`-0.0` as `+0.0`).
+#[inline(always)]
+fn ordered(z: f32) -> u32 {
+    let b = (z + 0.0).to_bits();
+    if b >> 31 == 1 {
+        !b
+    } else {
+        b | 0x8000_0000
+    }
+}
+
+#[inline(always)]
+fn unordered(k: u32) -> f32 {
+    f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
+}
+
+/// Per sample, the nearest primitive so far and its depth.
+pub struct VisBuffer {
+    pub width: u32,
+    pub height: u32,
+    cells: Vec<AtomicU64>,
+}
+
+const CLEAR: u64 = ((0xbf80_0000u64) << 32) | NONE as u64; // ordered(1.0), NONE
+
+impl VisBuffer {
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = width as usize * height as usize;
+        VisBuffer {
+            width,
+            height,
+            cells: (0..n).map(|_| AtomicU64::new(CLEAR)).collect(),
+        }
+    }
+
+    /// The depth test of one fragment at sample `i`: kept if nearer than what the sample
+    /// holds, or as near and submitted earlier.
+    #[inline(always)]
+    pub fn test(&self, i: usize, z: f32, r: PrimRef) {
+        // NaN fails too, as the GPU's depth test would.
+        if z.partial_cmp(&1.0) != Some(std::cmp::Ordering::Less) {
+            return;
+        }
+        let v = ((ordered(z) as u64) << 32) | r as u64;
+        let cell = &self.cells[i];
+        if v < cell.load(Relaxed) {
+            cell.fetch_min(v, Relaxed);
+        }
+    }
+
+    /// Depth and primitive kept at sample `i` ([`NONE`] and 1.0 where nothing was drawn).
+    #[inline]
+    pub fn get(&self, i: usize) -> (f32, PrimRef) {
+        let v = self.cells[i].load(Relaxed);
+        (unordered((v >> 32) as u32), v as u32)
+    }
+}
+
+/// What rasterization leaves besides the visibility buffer.
+pub struct RasterOut {
+    /// The triangles made by clipping, sorted by reference.
+    pub clipped: Vec<ClippedTri>,
     pub counters: Counters,
 }
 
-/// Rasterizes every tile in parallel; tiles come back in row-major order.
-pub fn raster(prims: &Prims<'_>, bins: &Bins, width: u32, height: u32) -> Vec<TileVis> {
-    (0..bins.tile_count())
-        .into_par_iter()
-        .map(|t| {
-            let tx = t as u32 % bins.tiles_x;
-            let ty = t as u32 / bins.tiles_x;
-            raster_tile(prims, bins.tile(t), tx * TILE, ty * TILE, width, height)
-        })
-        .collect()
+/// Rasterizes every chunk, in parallel. Chunks are split between threads in contiguous runs
+/// (rayon's halving), so threads work on distant parts of the stream and rarely write the
+/// same cache lines.
+pub fn raster(draws: &[Draw<'_>], bases: &[usize], chunks: &[Chunk], vis: &VisBuffer) -> RasterOut {
+    let mut out = chunks
+        .par_iter()
+        .fold(
+            || RasterOut {
+                clipped: Vec::new(),
+                counters: Counters::default(),
+            },
+            |mut o, ch| {
+                raster_chunk(
+                    draws,
+                    bases[ch.draw],
+                    ch,
+                    vis,
+                    &mut o.clipped,
+                    &mut o.counters,
+                );
+                o
+            },
+        )
+        .reduce(
+            || RasterOut {
+                clipped: Vec::new(),
+                counters: Counters::default(),
+            },
+            |mut a, mut b| {
+                a.clipped.append(&mut b.clipped);
+                a.counters.add(&b.counters);
+                a
+            },
+        );
+    out.clipped.sort_unstable_by_key(|c| c.r);
+    out
 }
 
-fn raster_tile(
-    prims: &Prims<'_>,
-    list: impl Iterator<Item = PrimRef>,
-    x0: u32,
-    y0: u32,
-    width: u32,
-    height: u32,
-) -> TileVis {
-    let w = TILE.min(width - x0);
-    let h = TILE.min(height - y0);
-    let mut vis = TileVis {
-        x0,
-        y0,
-        w,
-        h,
-        depth: vec![1.0; (w * h) as usize],
-        ids: vec![NONE; (w * h) as usize],
-        counters: Counters::default(),
-    };
-    let (tx1, ty1) = ((x0 + w - 1) as i32, (y0 + h - 1) as i32);
-    for r in list {
-        let Ok(s) = Setup::new(prims.positions(r), width, height) else {
-            continue;
-        };
-        let bx0 = s.min_x.max(x0 as i32);
-        let by0 = s.min_y.max(y0 as i32);
-        let bx1 = s.max_x.min(tx1);
-        let by1 = s.max_y.min(ty1);
-        if bx0 > bx1 || by0 > by1 {
-            continue;
-        }
-        let edges = s.edges_from(bx0, by0);
-        let plane = s.depth_plane();
-        let mut row = edges.map(|e| e.origin);
-        for py in by0..=by1 {
-            let mut e = row;
-            let base = ((py as u32 - y0) * w) as usize;
-            for px in bx0..=bx1 {
-                if s.inside(e) {
-                    vis.counters.fragments += 1;
-                    let z = plane.depth(e);
-                    let i = base + (px as u32 - x0) as usize;
-                    if z < vis.depth[i] {
-                        vis.depth[i] = z;
-                        vis.ids[i] = r;
-                    } else {
-                        vis.counters.depth_rejected += 1;
+fn raster_chunk(
+    draws: &[Draw<'_>],
+    base: usize,
+    ch: &Chunk,
+    vis: &VisBuffer,
+    clipped: &mut Vec<ClippedTri>,
+    c: &mut Counters,
+) {
+    let (width, height) = (vis.width, vis.height);
+    let draw = &draws[ch.draw];
+    let vb = draw.vertices;
+    for t in ch.start..ch.end {
+        c.triangles_in += 1;
+        let r = triangle_ref(base + t);
+        let idx = draw.indices.triangle(t).map(|i| i as usize);
+        let codes = idx.map(|i| vb.code[i]);
+        let clip = || idx.map(|i| vb.clip_position(i, width, height));
+        match classify(codes, clip, || idx.map(|i| padded(vb.varyings(i)))) {
+            Clipped::Culled => c.triangles_culled += 1,
+            Clipped::Inside => {
+                let pos = idx.map(|i| vb.pos[i]);
+                if let Some(s) = set_up(pos, width, height, c) {
+                    rasterize(vis, &s, r, c);
+                }
+            }
+            Clipped::Polygon(fan) => {
+                c.triangles_clipped += 1;
+                for (k, tri) in fan.chunks_exact(3).enumerate() {
+                    // Clipped vertices are in front of the eye and in the guard band.
+                    let mut v = [tri[0], tri[1], tri[2]];
+                    for cv in &mut v {
+                        cv.pos = to_window(cv.pos, width, height);
+                    }
+                    let pos = v.map(|cv| cv.pos);
+                    debug_assert!(k + 1 < 1 << PIECE_BITS);
+                    let rk = r | (k as PrimRef + 1);
+                    if let Some(s) = set_up(pos, width, height, c) {
+                        clipped.push(ClippedTri {
+                            r: rk,
+                            draw: ch.draw as u32,
+                            v,
+                        });
+                        rasterize(vis, &s, rk, c);
                     }
                 }
-                e[0] += edges[0].step_x;
-                e[1] += edges[1].step_x;
-                e[2] += edges[2].step_x;
             }
-            row[0] += edges[0].step_y;
-            row[1] += edges[1].step_y;
-            row[2] += edges[2].step_y;
         }
     }
-    vis
+}
+
+fn set_up(pos: [glam::Vec4; 3], width: u32, height: u32, c: &mut Counters) -> Option<Setup> {
+    match Setup::new(pos, width, height) {
+        Ok(s) => {
+            c.triangles_set_up += 1;
+            Some(s)
+        }
+        Err(Reject::Degenerate) => {
+            c.triangles_degenerate += 1;
+            None
+        }
+        Err(Reject::NoSample) => {
+            c.triangles_no_sample += 1;
+            None
+        }
+    }
+}
+
+/// Every sample of the triangle's bounding box, edge-tested, then depth-tested.
+#[inline]
+fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
+    let width = vis.width as usize;
+    let edges = s.edges_from(s.min_x, s.min_y);
+    let plane = s.depth_plane();
+    let mut row = edges.map(|e| e.origin);
+    for py in s.min_y..=s.max_y {
+        let mut e = row;
+        let base = py as usize * width;
+        for px in s.min_x..=s.max_x {
+            if s.inside(e) {
+                c.fragments += 1;
+                vis.test(base + px as usize, plane.depth(e), r);
+            }
+            e[0] += edges[0].step_x;
+            e[1] += edges[1].step_x;
+            e[2] += edges[2].step_x;
+        }
+        row[0] += edges[0].step_y;
+        row[1] += edges[1].step_y;
+        row[2] += edges[2].step_y;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ordered_depth_keys_follow_float_order() {
+        let zs = [
+            f32::NEG_INFINITY,
+            -2.0,
+            -1e-30,
+            -0.0,
+            1e-38,
+            0.25,
+            0.5,
+            0.999_999_94,
+            1.0,
+            3.0,
+            f32::INFINITY,
+        ];
+        for w in zs.windows(2) {
+            let (a, b) = (ordered(w[0]), ordered(w[1]));
+            assert!(a < b || (w[0] == w[1]), "{} {}", w[0], w[1]);
+        }
+        assert_eq!(ordered(-0.0), ordered(0.0));
+        for z in zs {
+            assert_eq!(unordered(ordered(z)), z + 0.0);
+        }
+        assert_eq!(CLEAR >> 32, ordered(1.0) as u64);
+    }
+
+    #[test]
+    fn buffer_keeps_nearest_then_first_submitted() {
+        let vis = VisBuffer::new(2, 1);
+        assert_eq!(vis.get(0), (1.0, NONE));
+        vis.test(0, 0.5, 16);
+        vis.test(0, 0.5, 24);
+        vis.test(0, 0.75, 8);
+        assert_eq!(vis.get(0), (0.5, 16));
+        vis.test(0, 0.5, 8);
+        assert_eq!(vis.get(0), (0.5, 8));
+        // Depth 1 (the clear value) and NaN fail, as `less` against a buffer cleared to 1.
+        vis.test(1, 1.0, 8);
+        vis.test(1, f32::NAN, 8);
+        assert_eq!(vis.get(1), (1.0, NONE));
+    }
 }

@@ -2,14 +2,15 @@
 //!
 //! Varyings are interpolated perspective-correctly at the pixel centre; their derivatives are
 //! the quad differences described at [`Fragment`]. Pixels no primitive covers take the
-//! background shader. Each colour is quantized as it is shaded (see
-//! [`to_unorm8`](super::resolve::to_unorm8)), so a tile costs 3 bytes a pixel.
+//! background shader. Rows are shaded in parallel, each colour quantized as it is shaded
+//! (see [`to_unorm8`](super::resolve::to_unorm8)) straight into the output image.
 
 use super::draw::{padded, Fragment, Prims, NONE};
-use super::raster::TileVis;
+use super::raster::VisBuffer;
 use super::resolve::to_unorm8;
 use super::setup::Setup;
 use super::vertex::MAX_VARYINGS;
+use crate::Image;
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -23,11 +24,6 @@ struct Current {
     v: [[f32; MAX_VARYINGS]; 3],
 }
 
-/// Shaded 8-bit colours of one tile (same layout as its [`TileVis`]).
-pub struct TileColor {
-    pub rgb: Vec<[u8; 3]>,
-}
-
 #[inline]
 fn unorm(c: Vec3) -> [u8; 3] {
     [to_unorm8(c.x), to_unorm8(c.y), to_unorm8(c.z)]
@@ -36,18 +32,38 @@ fn unorm(c: Vec3) -> [u8; 3] {
 /// The background: a colour for every pixel no primitive covers.
 pub type Background<'a> = &'a (dyn Fn(u32, u32) -> Vec3 + Sync);
 
-/// Shades every tile in parallel.
-pub fn shade(
-    prims: &Prims<'_>,
-    tiles: &[TileVis],
-    background: Background<'_>,
-    width: u32,
-    height: u32,
-) -> Vec<TileColor> {
-    tiles
-        .par_iter()
-        .map(|vis| shade_tile(prims, vis, background, width, height))
-        .collect()
+/// Shades every pixel into an 8-bit RGB image (bands of rows in parallel); returns it and the
+/// number of pixels a primitive covers.
+pub fn shade(prims: &Prims<'_>, vis: &VisBuffer, background: Background<'_>) -> (Image, u64) {
+    let (width, height) = (vis.width, vis.height);
+    let mut data = vec![0u8; width as usize * height as usize * 3];
+    let stride = width as usize * 3;
+    let covered = data
+        .par_chunks_mut(stride * BLOCK as usize)
+        .enumerate()
+        .map(|(b, band)| {
+            // Block by block within the band: neighbouring pixels mostly fetch the same or
+            // adjacent primitives, so blocks keep their vertices in cache (whole rows did not).
+            let mut covered = 0;
+            for x0 in (0..width).step_by(BLOCK as usize) {
+                let x1 = (x0 + BLOCK).min(width);
+                for (j, row) in band.chunks_exact_mut(stride).enumerate() {
+                    let y = b as u32 * BLOCK + j as u32;
+                    let span = &mut row[x0 as usize * 3..x1 as usize * 3];
+                    covered += shade_span(prims, vis, background, y, x0, span);
+                }
+            }
+            covered
+        })
+        .sum();
+    (
+        Image {
+            width,
+            height,
+            data,
+        },
+        covered,
+    )
 }
 
 fn interpolate(out: &mut [f32], w: [f32; 3], v: [&[f32]; 3]) {
@@ -56,86 +72,89 @@ fn interpolate(out: &mut [f32], w: [f32; 3], v: [&[f32]; 3]) {
     }
 }
 
-fn shade_tile(
+/// Side of the square blocks pixels are shaded in.
+const BLOCK: u32 = 32;
+
+/// Shades the pixels `x0..` of row `y` that `out` holds (3 bytes each).
+fn shade_span(
     prims: &Prims<'_>,
-    vis: &TileVis,
+    vis: &VisBuffer,
     background: Background<'_>,
-    width: u32,
-    height: u32,
-) -> TileColor {
-    let mut rgb = Vec::with_capacity(vis.ids.len());
+    y: u32,
+    x0: u32,
+    out: &mut [u8],
+) -> u64 {
+    let (width, height) = (vis.width, vis.height);
+    let mut covered = 0;
     let mut cached: Option<Current> = None;
     let mut var = [0f32; MAX_VARYINGS];
     let mut vx = [0f32; MAX_VARYINGS];
     let mut vy = [0f32; MAX_VARYINGS];
     let mut ddx = [0f32; MAX_VARYINGS];
     let mut ddy = [0f32; MAX_VARYINGS];
-    for j in 0..vis.h {
-        for i in 0..vis.w {
-            let k = (j * vis.w + i) as usize;
-            let (x, y) = (vis.x0 + i, vis.y0 + j);
-            let r = vis.ids[k];
-            if r == NONE {
-                rgb.push(unorm(background(x, y)));
-                continue;
-            }
-            if cached.as_ref().map(|c| c.r) != Some(r) {
-                let (d, pos, v) = prims.fetch(r);
-                let s = Setup::new(pos, width, height).expect("a kept primitive sets up");
-                // Varyings in the setup's corner order.
-                let n = v[0].len();
-                let v = s.order.map(|o| padded(v[o]));
-                cached = Some(Current {
-                    r,
-                    draw: d,
-                    setup: s,
-                    n,
-                    v,
-                });
-            }
-            let Current {
+    for (x, px) in (x0..).zip(out.as_chunks_mut::<3>().0) {
+        let (depth, r) = vis.get(y as usize * width as usize + x as usize);
+        if r == NONE {
+            *px = unorm(background(x, y));
+            continue;
+        }
+        covered += 1;
+        if cached.as_ref().map(|c| c.r) != Some(r) {
+            let (d, pos, v) = prims.fetch(r);
+            let s = Setup::new(pos, width, height).expect("a kept primitive sets up");
+            // Varyings in the setup's corner order.
+            let n = v[0].len();
+            let v = s.order.map(|o| padded(v[o]));
+            cached = Some(Current {
+                r,
                 draw: d,
                 setup: s,
                 n,
                 v,
-                ..
-            } = cached.as_ref().unwrap();
-            let n = *n;
-            let vr = [&v[0][..], &v[1][..], &v[2][..]];
-            let at = |px: u32, py: u32, out: &mut [f32]| -> bool {
-                match s.weights_at(px as f64 + 0.5, py as f64 + 0.5) {
-                    Some(w) => {
-                        interpolate(out, w, vr);
-                        true
-                    }
-                    None => false,
-                }
-            };
-            if !at(x, y, &mut var[..n]) {
-                // The sample is covered, so its weights exist; keep NaN-free output regardless.
-                var[..n].fill(0.0);
-            }
-            // Fine derivatives over the 2x2 quad: the other column (row) of the pair.
-            let (qx, qy) = (x ^ 1, y ^ 1);
-            let okx = at(qx, y, &mut vx[..n]);
-            let oky = at(x, qy, &mut vy[..n]);
-            for c in 0..n {
-                let dxv = if okx { vx[c] - var[c] } else { 0.0 };
-                let dyv = if oky { vy[c] - var[c] } else { 0.0 };
-                // Sign as GLSL: value at the odd column minus the even one.
-                ddx[c] = if x & 1 == 0 { dxv } else { -dxv };
-                ddy[c] = if y & 1 == 0 { dyv } else { -dyv };
-            }
-            let frag = Fragment {
-                x,
-                y,
-                depth: vis.depth[k],
-                var: &var[..n],
-                ddx: &ddx[..n],
-                ddy: &ddy[..n],
-            };
-            rgb.push(unorm(prims.draws[*d].shader.shade(&frag)));
+            });
         }
+        let Current {
+            draw: d,
+            setup: s,
+            n,
+            v,
+            ..
+        } = cached.as_ref().unwrap();
+        let n = *n;
+        let vr = [&v[0][..], &v[1][..], &v[2][..]];
+        let at = |px: u32, py: u32, out: &mut [f32]| -> bool {
+            match s.weights_at(px as f64 + 0.5, py as f64 + 0.5) {
+                Some(w) => {
+                    interpolate(out, w, vr);
+                    true
+                }
+                None => false,
+            }
+        };
+        if !at(x, y, &mut var[..n]) {
+            // The sample is covered, so its weights exist; keep NaN-free output regardless.
+            var[..n].fill(0.0);
+        }
+        // Fine derivatives over the 2x2 quad: the other column (row) of the pair.
+        let (qx, qy) = (x ^ 1, y ^ 1);
+        let okx = at(qx, y, &mut vx[..n]);
+        let oky = at(x, qy, &mut vy[..n]);
+        for c in 0..n {
+            let dxv = if okx { vx[c] - var[c] } else { 0.0 };
+            let dyv = if oky { vy[c] - var[c] } else { 0.0 };
+            // Sign as GLSL: value at the odd column minus the even one.
+            ddx[c] = if x & 1 == 0 { dxv } else { -dxv };
+            ddy[c] = if y & 1 == 0 { dyv } else { -dyv };
+        }
+        let frag = Fragment {
+            x,
+            y,
+            depth,
+            var: &var[..n],
+            ddx: &ddx[..n],
+            ddy: &ddy[..n],
+        };
+        *px = unorm(prims.draws[*d].shader.shade(&frag));
     }
-    TileColor { rgb }
+    covered
 }

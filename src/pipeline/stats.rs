@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-/// Event counts of one frame. Sums over chunks and tiles, so exact for any thread count.
+/// Event counts of one frame. Sums over chunks and rows, so exact for any thread count.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
     pub vertices_shaded: u64,
@@ -13,11 +13,10 @@ pub struct Counters {
     pub triangles_degenerate: u64,
     pub triangles_no_sample: u64,
     pub triangles_set_up: u64,
-    pub bin_entries: u64,
-    pub tiles: u64,
-    /// Samples that passed the edge test.
+    /// Work chunks the triangle stream was cut into.
+    pub chunks: u64,
+    /// Samples that passed the edge test (each then depth-tested once).
     pub fragments: u64,
-    pub depth_rejected: u64,
     pub pixels_shaded: u64,
 }
 
@@ -31,10 +30,8 @@ impl Counters {
         self.triangles_degenerate += o.triangles_degenerate;
         self.triangles_no_sample += o.triangles_no_sample;
         self.triangles_set_up += o.triangles_set_up;
-        self.bin_entries += o.bin_entries;
-        self.tiles += o.tiles;
+        self.chunks += o.chunks;
         self.fragments += o.fragments;
-        self.depth_rejected += o.depth_rejected;
         self.pixels_shaded += o.pixels_shaded;
     }
 }
