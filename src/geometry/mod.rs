@@ -20,6 +20,9 @@ impl crate::pipeline::Indices for OceanGrid {
     fn triangle(&self, t: usize) -> [u32; 3] {
         OceanGrid::triangle(self, t)
     }
+    fn fill(&self, start: usize, out: &mut [[u32; 3]]) {
+        OceanGrid::fill_triangles(self, start, out)
+    }
 }
 
 impl crate::pipeline::Indices for CloudMesh {

@@ -149,6 +149,46 @@ impl OceanGrid {
         self.corners(t).map(|(x, z)| self.index(x, z))
     }
 
+    /// Triangles `start..start + out.len()` as buffer indices, walking the cells in order
+    /// (the same as [`OceanGrid::triangle`] for each, without a division per triangle).
+    pub fn fill_triangles(&self, start: usize, out: &mut [[u32; 3]]) {
+        if out.is_empty() {
+            return;
+        }
+        let cells = self.n - 1;
+        let cell = (start / 2) as u32;
+        let (mut cz, mut cx) = (cell / cells, cell % cells);
+        let mut odd = start % 2 == 1;
+        let mut k = 0;
+        while k < out.len() {
+            let (r0, r1) = (self.spans[cz as usize], self.spans[cz as usize + 1]);
+            let at = |s: RowSpan, x: u32| {
+                if x >= s.lo && x < s.hi {
+                    s.offset + (x - s.lo)
+                } else {
+                    self.sentinel()
+                }
+            };
+            while cx < cells && k < out.len() {
+                let (a, b) = (at(r0, cx), at(r0, cx + 1));
+                let (c, d) = (at(r1, cx), at(r1, cx + 1));
+                if !odd {
+                    out[k] = [a, b, c];
+                    k += 1;
+                    if k == out.len() {
+                        break;
+                    }
+                }
+                out[k] = [b, d, c];
+                k += 1;
+                odd = false;
+                cx += 1;
+            }
+            cx = 0;
+            cz += 1;
+        }
+    }
+
     /// Builds the grid and applies stage 1 at time `t0` to every vertex.
     pub fn build(scene: &Scene) -> Self {
         Self::build_where(scene, |_, _| true)

@@ -10,6 +10,14 @@ use glam::{Vec3, Vec4};
 pub trait Indices: Sync {
     fn triangle_count(&self) -> usize;
     fn triangle(&self, t: usize) -> [u32; 3];
+
+    /// Triangles `start..start + out.len()` into `out`. The rasterizer reads indices a batch
+    /// at a time through this; sources that enumerate cheaply in order override it.
+    fn fill(&self, start: usize, out: &mut [[u32; 3]]) {
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = self.triangle(start + k);
+        }
+    }
 }
 
 impl Indices for [[u32; 3]] {

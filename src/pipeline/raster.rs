@@ -131,48 +131,67 @@ fn raster_chunk(
     clipped: &mut Vec<ClippedTri>,
     c: &mut Counters,
 ) {
-    let (width, height) = (vis.width, vis.height);
     let draw = &draws[ch.draw];
+    let mut batch = [[0u32; 3]; 256];
+    for b0 in (ch.start..ch.end).step_by(batch.len()) {
+        let batch = &mut batch[..(ch.end - b0).min(256)];
+        draw.indices.fill(b0, batch);
+        for (t, tri) in (b0..).zip(batch.iter()) {
+            raster_triangle(draw, ch.draw, *tri, triangle_ref(base + t), vis, clipped, c);
+        }
+    }
+}
+
+/// Classifies, clips, sets up and rasterizes triangle `r` (vertex indices `tri`).
+#[inline(always)]
+fn raster_triangle(
+    draw: &Draw<'_>,
+    d: usize,
+    tri: [u32; 3],
+    r: PrimRef,
+    vis: &VisBuffer,
+    clipped: &mut Vec<ClippedTri>,
+    c: &mut Counters,
+) {
+    let (width, height) = (vis.width, vis.height);
     let vb = draw.vertices;
-    for t in ch.start..ch.end {
-        c.triangles_in += 1;
-        let r = triangle_ref(base + t);
-        let idx = draw.indices.triangle(t).map(|i| i as usize);
-        let codes = idx.map(|i| vb.code[i]);
-        let clip = || idx.map(|i| vb.clip_position(i, width, height));
-        match classify(codes, clip, || idx.map(|i| padded(vb.varyings(i)))) {
-            Clipped::Culled => c.triangles_culled += 1,
-            Clipped::Inside => {
-                let pos = idx.map(|i| vb.pos[i]);
-                if let Some(s) = set_up(pos, width, height, c) {
-                    rasterize(vis, &s, r, c);
-                }
+    c.triangles_in += 1;
+    let idx = tri.map(|i| i as usize);
+    let codes = idx.map(|i| vb.code[i]);
+    let clip = || idx.map(|i| vb.clip_position(i, width, height));
+    match classify(codes, clip, || idx.map(|i| padded(vb.varyings(i)))) {
+        Clipped::Culled => c.triangles_culled += 1,
+        Clipped::Inside => {
+            let pos = idx.map(|i| vb.pos[i]);
+            if let Some(s) = set_up(pos, width, height, c) {
+                rasterize(vis, &s, r, c);
             }
-            Clipped::Polygon(fan) => {
-                c.triangles_clipped += 1;
-                for (k, tri) in fan.chunks_exact(3).enumerate() {
-                    // Clipped vertices are in front of the eye and in the guard band.
-                    let mut v = [tri[0], tri[1], tri[2]];
-                    for cv in &mut v {
-                        cv.pos = to_window(cv.pos, width, height);
-                    }
-                    let pos = v.map(|cv| cv.pos);
-                    debug_assert!(k + 1 < 1 << PIECE_BITS);
-                    let rk = r | (k as PrimRef + 1);
-                    if let Some(s) = set_up(pos, width, height, c) {
-                        clipped.push(ClippedTri {
-                            r: rk,
-                            draw: ch.draw as u32,
-                            v,
-                        });
-                        rasterize(vis, &s, rk, c);
-                    }
+        }
+        Clipped::Polygon(fan) => {
+            c.triangles_clipped += 1;
+            for (k, tri) in fan.chunks_exact(3).enumerate() {
+                // Clipped vertices are in front of the eye and in the guard band.
+                let mut v = [tri[0], tri[1], tri[2]];
+                for cv in &mut v {
+                    cv.pos = to_window(cv.pos, width, height);
+                }
+                let pos = v.map(|cv| cv.pos);
+                debug_assert!(k + 1 < 1 << PIECE_BITS);
+                let rk = r | (k as PrimRef + 1);
+                if let Some(s) = set_up(pos, width, height, c) {
+                    clipped.push(ClippedTri {
+                        r: rk,
+                        draw: d as u32,
+                        v,
+                    });
+                    rasterize(vis, &s, rk, c);
                 }
             }
         }
     }
 }
 
+#[inline(always)]
 fn set_up(pos: [glam::Vec4; 3], width: u32, height: u32, c: &mut Counters) -> Option<Setup> {
     match Setup::new(pos, width, height) {
         Ok(s) => {
@@ -196,18 +215,39 @@ fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     let width = vis.width as usize;
     let edges = s.edges_from(s.min_x, s.min_y);
     let plane = s.depth_plane();
+    let last = (s.max_x - s.min_x) as i64;
     let mut row = edges.map(|e| e.origin);
     for py in s.min_y..=s.max_y {
-        let mut e = row;
-        let base = py as usize * width;
-        for px in s.min_x..=s.max_x {
-            if s.inside(e) {
+        // A row of a convex triangle covers one run of samples: solve each edge for it
+        // exactly, so no sample outside the run is visited.
+        let (mut lo, mut hi) = (0i64, last);
+        for k in 0..3 {
+            let (e, step, m) = (row[k], edges[k].step_x, s.min_edge[k]);
+            if step > 0 {
+                if e < m {
+                    lo = lo.max((m - e + step - 1) / step);
+                }
+            } else if step < 0 {
+                if e < m {
+                    hi = -1;
+                } else {
+                    hi = hi.min((e - m) / -step);
+                }
+            } else if e < m {
+                hi = -1;
+            }
+        }
+        if lo <= hi {
+            let base = py as usize * width + s.min_x as usize;
+            let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
+            for px in lo..=hi {
+                debug_assert!(s.inside(e));
                 c.fragments += 1;
                 vis.test(base + px as usize, plane.depth(e), r);
+                e[0] += edges[0].step_x;
+                e[1] += edges[1].step_x;
+                e[2] += edges[2].step_x;
             }
-            e[0] += edges[0].step_x;
-            e[1] += edges[1].step_x;
-            e[2] += edges[2].step_x;
         }
         row[0] += edges[0].step_y;
         row[1] += edges[1].step_y;

@@ -105,15 +105,14 @@ pub fn from_window(p: Vec4, width: u32, height: u32) -> Vec4 {
 }
 
 /// Nearest fixed-point value of a screen coordinate (ties up), without a libm call.
+///
+/// Window coordinates inside the guard band are below 2^17 pixels in magnitude, so adding
+/// 2^26 makes `v * ONE + 0.5` positive, where truncation is `floor`; every step is exact
+/// in `f64`.
 #[inline(always)]
 fn snap(v: f32) -> i64 {
-    let t = v as f64 * ONE as f64 + 0.5;
-    let i = t as i64;
-    if (i as f64) > t {
-        i - 1
-    } else {
-        i
-    }
+    const OFFSET: f64 = (1u64 << 26) as f64;
+    (v as f64 * ONE as f64 + (0.5 + OFFSET)) as i64 - OFFSET as i64
 }
 
 /// Fixed-point screen x of the centre of pixel column `px`.
@@ -125,6 +124,7 @@ pub fn sample_x(px: i32) -> i64 {
 impl Setup {
     /// Sets up a triangle from window positions ([`to_window`]: pixel x and y, window depth,
     /// `1/w`), all in front of the eye and inside the guard band.
+    #[inline(always)]
     pub fn new(win: [Vec4; 3], width: u32, height: u32) -> Result<Setup, Reject> {
         let mut x = [0i64; 3];
         let mut y = [0i64; 3];
