@@ -3,12 +3,70 @@
 //! enables it). A shader written over [`Lane`] is one formula that runs either way; the
 //! vertex stage runs the ocean eight vertices at a time.
 //!
-//! The two implementations round differently only in `sin`/`cos` (libm for `f32`, Agner Fog's
+//! Kernels written over [`Lane`] can also run as [`F8Avx`] (one 256-bit AVX register, in
+//! `lane/avx2.rs`): [`simd_kernel!`] defines a function that picks, at run time, the build
+//! compiled for AVX2 where the CPU has it, and the baseline build elsewhere. `F8Avx`
+//! performs exactly the operations `F8` performs, so both give bit-identical results.
+//!
+//! The one-lane and eight-lane implementations round differently only in `sin`/`cos` (libm for `f32`, Agner Fog's
 //! vector polynomials for `F8`, both within about 2 ulp), so a frame uses one of them
 //! throughout and stays deterministic.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
+use std::sync::atomic::{AtomicBool, Ordering};
 use wide::f32x8;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx2::F8Avx;
+
+static BASELINE_ONLY: AtomicBool = AtomicBool::new(false);
+
+/// Makes [`simd_kernel!`] functions run their baseline build even where AVX2 exists (for
+/// tests and comparisons: both builds give the same results).
+pub fn set_baseline_only(on: bool) {
+    BASELINE_ONLY.store(on, Ordering::Relaxed);
+}
+
+/// Whether [`simd_kernel!`] functions take their AVX2 build: the CPU has AVX2 (checked
+/// once) and [`set_baseline_only`] is off. Always false off x86-64.
+pub fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        !BASELINE_ONLY.load(Ordering::Relaxed)
+            && *AVX2.get_or_init(|| std::is_x86_feature_detected!("avx2"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// `simd_kernel!(fn name(args) => kernel)` defines `fn name(args)`, which runs
+/// `kernel::<F8Avx>(args)` compiled for AVX2 where [`has_avx2`], and `kernel::<F8>(args)`
+/// otherwise. `kernel` must be `#[inline(always)]` and generic over its [`Lane`] type, so
+/// that its whole body is compiled inside the AVX2 function.
+macro_rules! simd_kernel {
+    ($(#[$m:meta])* $vis:vis fn $name:ident($($a:ident: $t:ty),* $(,)?) => $kernel:ident) => {
+        $(#[$m])*
+        $vis fn $name($($a: $t),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                fn avx2($($a: $t),*) {
+                    $kernel::<$crate::lane::F8Avx>($($a),*)
+                }
+                if $crate::lane::has_avx2() {
+                    // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
+                    unsafe { avx2($($a),*) };
+                    return;
+                }
+            }
+            $kernel::<$crate::lane::F8>($($a),*)
+        }
+    };
+}
+pub(crate) use simd_kernel;
 
 /// Eight `f32` lanes.
 pub type F8 = f32x8;
@@ -24,7 +82,7 @@ pub trait Lane:
 {
     const LANES: usize;
     /// The lanes as an array (`[f32; LANES]`).
-    type Array: Copy + AsRef<[f32]> + AsMut<[f32]>;
+    type Array: Copy + Default + AsRef<[f32]> + AsMut<[f32]>;
     fn to_array(self) -> Self::Array;
     fn from_array(a: Self::Array) -> Self;
     fn splat(v: f32) -> Self;
@@ -35,6 +93,7 @@ pub trait Lane:
     fn ge_select(self, o: Self, t: Self, f: Self) -> Self;
     fn sqrt(self) -> Self;
     fn sin_cos(self) -> (Self, Self);
+    #[inline(always)]
     fn sin(self) -> Self {
         self.sin_cos().0
     }

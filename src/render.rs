@@ -2,7 +2,7 @@
 //! This is the only module that knows both the scene's contents and the pipeline.
 
 use crate::geometry::{BlockMask, Camera, CloudMesh, OceanGrid};
-use crate::lane::{Lane, F8};
+use crate::lane::Lane;
 use crate::output::{wireframe, WireLayer};
 use crate::pipeline::VertexBuffer;
 use crate::pipeline::{self, timed, Counters, Draw, StageTimes};
@@ -241,38 +241,72 @@ pub fn render_with(scene: &Scene, view: View, culling: Culling) -> Result<Render
 /// The ocean's vertex stage: each stored row span in groups of [`F8`] lanes (the last
 /// group repeats its final vertex in the spare lanes), then the NaN sentinel.
 fn ocean_vertex_stage(u: &OceanVertexUniforms, grid: &OceanGrid) -> VertexBuffer {
-    let lanes = F8::LANES;
     let mut lens: Vec<usize> = grid.spans.iter().map(|s| s.len()).collect();
     lens.push(1);
     pipeline::vertex::run_rows(
         &lens,
         OceanVaryings::COUNT,
         RowNoise::default,
-        |rows, z, clip, var| {
-            let Some(span) = grid.spans.get(z) else {
-                clip.fill(Vec4::NAN); // the sentinel
-                return;
-            };
-            let stride = OceanVaryings::COUNT;
-            let last = clip.len().saturating_sub(1);
-            let base = span.offset as usize;
-            for k0 in (0..clip.len()).step_by(lanes) {
-                let count = lanes.min(clip.len() - k0);
-                let k = |j: usize| (k0 + j).min(last);
-                let xs = F8::new(std::array::from_fn(|j| grid.coord(span.lo + k(j) as u32)));
-                let ys = F8::new(std::array::from_fn(|j| grid.heights[base + k(j)]));
-                let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.coord(z as u32));
-                let (c, v) = (c.map(F8::to_array), v.map(F8::to_array));
-                for j in 0..count {
-                    let i = k0 + j;
-                    clip[i] = Vec4::new(c[0][j], c[1][j], c[2][j], c[3][j]);
-                    for (m, comp) in v.iter().enumerate() {
-                        var[i * stride + m] = comp[j];
-                    }
-                }
-            }
-        },
+        |rows, z, clip, var| vertex_row(u, grid, rows, z, clip, var),
     )
+}
+
+crate::lane::simd_kernel! {
+    /// The ocean vertex shader over stored row `z` of the grid (`z` past the last row: the
+    /// sentinel), eight vertices at a time.
+    fn vertex_row(
+        u: &OceanVertexUniforms,
+        grid: &OceanGrid,
+        rows: &mut RowNoise,
+        z: usize,
+        clip: &mut [Vec4],
+        var: &mut [f32],
+    ) => vertex_row_lanes
+}
+
+#[inline(always)]
+fn vertex_row_lanes<L: Lane>(
+    u: &OceanVertexUniforms,
+    grid: &OceanGrid,
+    rows: &mut RowNoise,
+    z: usize,
+    clip: &mut [Vec4],
+    var: &mut [f32],
+) {
+    let Some(span) = grid.spans.get(z) else {
+        clip.fill(Vec4::NAN); // the sentinel
+        return;
+    };
+    let stride = OceanVaryings::COUNT;
+    let last = clip.len().saturating_sub(1);
+    let base = span.offset as usize;
+    for k0 in (0..clip.len()).step_by(L::LANES) {
+        let count = L::LANES.min(clip.len() - k0);
+        let k = |j: usize| (k0 + j).min(last);
+        let lanes = |f: &dyn Fn(usize) -> f32| {
+            let mut a = L::Array::default();
+            for (j, v) in a.as_mut().iter_mut().enumerate() {
+                *v = f(k(j));
+            }
+            L::from_array(a)
+        };
+        let xs = lanes(&|i| grid.coord(span.lo + i as u32));
+        let ys = lanes(&|i| grid.heights[base + i]);
+        let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.coord(z as u32));
+        let (c, v) = (c.map(L::to_array), v.map(L::to_array));
+        for j in 0..count {
+            let i = k0 + j;
+            clip[i] = Vec4::new(
+                c[0].as_ref()[j],
+                c[1].as_ref()[j],
+                c[2].as_ref()[j],
+                c[3].as_ref()[j],
+            );
+            for (m, comp) in v.iter().enumerate() {
+                var[i * stride + m] = comp.as_ref()[j];
+            }
+        }
+    }
 }
 
 /// Runs `f` on a rayon pool of `threads` workers (`None`: rayon's default).

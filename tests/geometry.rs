@@ -117,7 +117,10 @@ fn grid_batches_match_single_triangles() {
     // even, and every length must give what triangle(t) gives, spans and sentinel included.
     let s = Scene::preset_with_overrides(Preset::Original, &["ocean.n=96".into()]).unwrap();
     let g = stormsea::render::Geometry::build(&s).grid;
-    assert!(g.stored_count() < g.vertex_count(), "culling must drop some vertices");
+    assert!(
+        g.stored_count() < g.vertex_count(),
+        "culling must drop some vertices"
+    );
     let n = g.triangle_count();
     for (start, len) in [(0, n), (1, 7), (189, 190), (190, 1), (n - 3, 3), (5, 0)] {
         let mut out = vec![[0u32; 3]; len];

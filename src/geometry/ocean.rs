@@ -11,7 +11,7 @@
 //! dropped vertex maps to. The vertex stage leaves the sentinel NaN, so setup drops any
 //! triangle that touches a dropped vertex.
 
-use crate::lane::{sin_cos_poly, Lane, F8, V2};
+use crate::lane::{sin_cos_poly, Lane, V2};
 use crate::noise::{of_noise1, of_noise2_lanes, of_noise3_lanes};
 use crate::pipeline::vertex::split_by_lens;
 use crate::scene::Scene;
@@ -223,20 +223,39 @@ impl OceanGrid {
         let coords: Vec<f32> = (0..n).map(|i| grid.coord(i)).collect();
         let spans = &grid.spans;
         let rows = split_by_lens(&mut grid.heights, spans.iter().map(RowSpan::len));
-        rows.into_par_iter().enumerate().for_each(|(z, row)| {
-            let span = spans[z];
-            // Eight columns at a time; the last group repeats its final column.
-            let pz = F8::splat(coords[z]);
-            let last = span.hi as usize - 1;
-            for k0 in (0..row.len()).step_by(F8::LANES) {
-                let count = F8::LANES.min(row.len() - k0);
-                let x0 = span.lo as usize + k0;
-                let px = F8::new(std::array::from_fn(|k| coords[(x0 + k).min(last)]));
-                let h = stage1.height_lanes(px, pz).to_array();
-                row[k0..k0 + count].copy_from_slice(&h[..count]);
-            }
-        });
+        rows.into_par_iter()
+            .enumerate()
+            .for_each(|(z, row)| stage1_row(&stage1, &coords, spans[z], coords[z], row));
         grid
+    }
+}
+
+crate::lane::simd_kernel! {
+    /// Stage-1 heights of one stored row (`coords`: rest coordinate per column).
+    fn stage1_row(stage1: &Stage1, coords: &[f32], span: RowSpan, z: f32, row: &mut [f32])
+        => stage1_row_lanes
+}
+
+/// Eight columns at a time; the last group repeats its final column.
+#[inline(always)]
+fn stage1_row_lanes<L: Lane>(
+    stage1: &Stage1,
+    coords: &[f32],
+    span: RowSpan,
+    z: f32,
+    row: &mut [f32],
+) {
+    let pz = L::splat(z);
+    let last = span.hi as usize - 1;
+    for k0 in (0..row.len()).step_by(L::LANES) {
+        let count = L::LANES.min(row.len() - k0);
+        let x0 = span.lo as usize + k0;
+        let mut px = L::Array::default();
+        for (k, v) in px.as_mut().iter_mut().enumerate() {
+            *v = coords[(x0 + k).min(last)];
+        }
+        let h = stage1.height_lanes(L::from_array(px), pz).to_array();
+        row[k0..k0 + count].copy_from_slice(&h.as_ref()[..count]);
     }
 }
 

@@ -181,14 +181,17 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
             gy[c].as_mut()[k] = g.1;
         }
     }
-    let corner = |t: L, n: usize, x: L, y: L| {
+    // A function, not a closure: closures called three times are not inlined, and kernels
+    // compiled for AVX2 need every lane operation inlined (see lane::simd_kernel!).
+    #[inline(always)]
+    fn corner<L: Lane>(t: L, gx: L::Array, gy: L::Array, x: L, y: L) -> L {
         let t2 = t * t;
-        let v = t2 * t2 * (L::from_array(gx[n]) * x + L::from_array(gy[n]) * y);
-        t.ge_select(c(0.0), v, c(0.0))
-    };
-    let n0 = corner(c(0.5) - x0 * x0 - y0 * y0, 0, x0, y0);
-    let n1 = corner(c(0.5) - x1 * x1 - y1 * y1, 1, x1, y1);
-    let n2 = corner(c(0.5) - x2 * x2 - y2 * y2, 2, x2, y2);
+        let v = t2 * t2 * (L::from_array(gx) * x + L::from_array(gy) * y);
+        t.ge_select(L::splat(0.0), v, L::splat(0.0))
+    }
+    let n0 = corner(c(0.5) - x0 * x0 - y0 * y0, gx[0], gy[0], x0, y0);
+    let n1 = corner(c(0.5) - x1 * x1 - y1 * y1, gx[1], gy[1], x1, y1);
+    let n2 = corner(c(0.5) - x2 * x2 - y2 * y2, gx[2], gy[2], x2, y2);
     c(40.0) * (n0 + n1 + n2)
 }
 
@@ -264,17 +267,20 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     let x3 = x0 - c(1.0) + c(3.0 * G3);
     let y3 = y0 - c(1.0) + c(3.0 * G3);
     let z3 = z0 - c(1.0) + c(3.0 * G3);
-    let corner = |n: usize, x: L, y: L, z: L| {
+    // A function, not a closure (see simplex2_lanes).
+    #[inline(always)]
+    fn corner<L: Lane>(g: [L::Array; 3], x: L, y: L, z: L) -> L {
+        let c = L::splat;
         let t = c(0.6) - x * x - y * y - z * z;
         let t2 = t * t;
-        let gr = g[n].map(L::from_array);
+        let gr = g.map(L::from_array);
         let v = t2 * t2 * (gr[0] * x + gr[1] * y + gr[2] * z);
         t.ge_select(c(0.0), v, c(0.0))
-    };
-    let n0 = corner(0, x0, y0, z0);
-    let n1 = corner(1, x1, y1, z1);
-    let n2 = corner(2, x2, y2, z2);
-    let n3 = corner(3, x3, y3, z3);
+    }
+    let n0 = corner(g[0], x0, y0, z0);
+    let n1 = corner(g[1], x1, y1, z1);
+    let n2 = corner(g[2], x2, y2, z2);
+    let n3 = corner(g[3], x3, y3, z3);
     c(32.0) * (n0 + n1 + n2 + n3)
 }
 

@@ -250,15 +250,20 @@ impl LatticeRow {
     #[inline(always)]
     pub fn noise_lanes<L: Lane>(&self, lattice: &Lattice, x: L) -> L {
         let fx = x.floor();
-        let (a, b) = fx.map2(|f| {
-            let ix = f as i32;
-            let k = ix.wrapping_sub(self.x0) as u32 as usize;
-            match self.values.get(k..k.wrapping_add(2)) {
+        // The gathers as a loop in this function, not a closure through Lane::map2: that
+        // closure was not inlined (a call per lane).
+        let f = fx.to_array();
+        let mut a = L::Array::default();
+        let mut b = L::Array::default();
+        for k in 0..L::LANES {
+            let ix = f.as_ref()[k] as i32;
+            let i = ix.wrapping_sub(self.x0) as u32 as usize;
+            (a.as_mut()[k], b.as_mut()[k]) = match self.values.get(i..i.wrapping_add(2)) {
                 Some(&[a, b]) => (a, b),
                 _ => self.outside(lattice, ix),
-            }
-        });
-        lerp(a, b, smooth(x - fx))
+            };
+        }
+        lerp(L::from_array(a), L::from_array(b), smooth(x - fx))
     }
 
     #[cold]
