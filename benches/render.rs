@@ -47,18 +47,18 @@ fn stages(c: &mut Criterion) {
     let chunks = bin::bin(&draws);
     g.bench_function("setup-raster/1920x1080", |b| {
         b.iter(|| {
-            let vis = raster::VisBuffer::new(w, h);
+            let vis = raster::VisBuffer::new(w, h, 1);
             raster::raster(&draws, &prims.bases, &chunks, &vis)
         })
     });
-    let vis = raster::VisBuffer::new(w, h);
+    let vis = raster::VisBuffer::new(w, h, 1);
     prims.clipped = raster::raster(&draws, &prims.bases, &chunks, &vis).clipped;
     let bg = shading.background;
     let bgf = move |_x: u32, y: u32| -> Vec3 { background(&bg, y) };
     g.bench_function("shade/1920x1080", |b| {
         b.iter(|| shade::shade(&prims, &vis, &bgf))
     });
-    let (image, _) = shade::shade(&prims, &vis, &bgf);
+    let (image, _, _) = shade::shade(&prims, &vis, &bgf);
     g.bench_function("encode/1920x1080", |b| {
         b.iter(|| stormsea::output::encode_png(&image).unwrap())
     });

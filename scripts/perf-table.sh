@@ -20,7 +20,8 @@ measure() { # args...: prints "median min max peakMB"
 }
 echo "| command (N = 2048, 1920x1080) | median | min | max | peak RSS |"
 echo "|---|---|---|---|---|"
-echo "| \`stormsea render -o storm.png\` (storm) | $(measure) |"
+echo "| \`stormsea render -o storm.png\` (storm, 4 samples) | $(measure) |"
+echo "| \`stormsea render --preset original --samples 4 -o o.png\` | $(measure --preset original --samples 4) |"
 echo "| \`stormsea render --preset original -o o.png\` | $(measure --preset original) |"
 echo
 echo "| N (original, 1920x1080) | median | min | max | peak RSS |"

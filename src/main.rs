@@ -45,6 +45,9 @@ struct RenderArgs {
     /// Frame height (overrides frame.height).
     #[arg(long)]
     height: Option<u32>,
+    /// Samples per pixel, 1, 2, 4, 8 or 16 (overrides frame.samples).
+    #[arg(long)]
+    samples: Option<u32>,
     /// Shader time t in seconds (overrides time).
     #[arg(long)]
     time: Option<f32>,
@@ -63,6 +66,9 @@ fn load_scene(a: &RenderArgs) -> Result<Scene, Error> {
     let mut sets = a.sets.clone();
     if let Some(w) = a.width {
         sets.push(format!("frame.width={w}"));
+    }
+    if let Some(n) = a.samples {
+        sets.push(format!("frame.samples={n}"));
     }
     if let Some(h) = a.height {
         sets.push(format!("frame.height={h}"));
@@ -107,7 +113,7 @@ fn run_render(a: RenderArgs) -> Result<(), Error> {
             "vertices: {} shaded, {} culled\n\
              triangles: {} in, {} culled, {} clipped, {} degenerate, {} cover no sample, {} set up\n\
              binning: {} chunks\n\
-             samples: {} fragments, {} pixels shaded ({:.1} fragments per shaded pixel)",
+             samples: {} fragments, {} pixels covered ({:.1} fragments each), {} shader runs",
             c.vertices_shaded,
             c.vertices_culled,
             c.triangles_in,
@@ -119,7 +125,8 @@ fn run_render(a: RenderArgs) -> Result<(), Error> {
             c.chunks,
             c.fragments,
             c.pixels_shaded,
-            c.fragments as f64 / c.pixels_shaded.max(1) as f64
+            c.fragments as f64 / c.pixels_shaded.max(1) as f64,
+            c.shader_invocations
         );
     }
     eprintln!(

@@ -181,7 +181,12 @@ pub fn render_with(scene: &Scene, view: View, culling: Culling) -> Result<Render
             });
             let draws = shading.draws(&geo, &ocean_vb, &cloud_vb);
             let bgf = |_x: u32, y: u32| background(&bg, y);
-            pipeline::draw_frame(&draws, &bgf, width, height, &mut counters, &mut times)
+            let target = pipeline::Target {
+                width,
+                height,
+                samples: scene.frame.samples,
+            };
+            pipeline::draw_frame(&draws, &bgf, target, &mut counters, &mut times)
         }
         View::Wireframe => timed(&mut times, "wireframe", || {
             let ocean_edges = |f: &mut dyn FnMut(u32, u32)| {

@@ -29,6 +29,18 @@ pub fn draw(
     w: u32,
     h: u32,
 ) -> (Image, Counters) {
+    draw_samples(clip, varyings, tris, w, h, 1)
+}
+
+/// [`draw`] with `samples` per pixel.
+pub fn draw_samples(
+    clip: Vec<Vec4>,
+    varyings: Vec<[f32; 3]>,
+    tris: Vec<[u32; 3]>,
+    w: u32,
+    h: u32,
+    samples: u32,
+) -> (Image, Counters) {
     let mut vb = VertexBuffer {
         pos: clip,
         varyings: varyings.iter().flatten().copied().collect(),
@@ -45,6 +57,11 @@ pub fn draw(
     let mut counters = Counters::default();
     let mut times = StageTimes::default();
     let bg = |_x: u32, _y: u32| Vec3::ZERO;
-    let image = pipeline::draw_frame(&draws, &bg, w, h, &mut counters, &mut times);
+    let target = pipeline::Target {
+        width: w,
+        height: h,
+        samples,
+    };
+    let image = pipeline::draw_frame(&draws, &bg, target, &mut counters, &mut times);
     (image, counters)
 }

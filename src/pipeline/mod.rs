@@ -28,13 +28,21 @@ pub use vertex::{VertexBuffer, MAX_VARYINGS};
 
 use crate::Image;
 
+/// What a frame is drawn into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Target {
+    pub width: u32,
+    pub height: u32,
+    /// Samples per pixel: 1, 2, 4, 8 or 16 ([`setup::SamplePattern::standard`]).
+    pub samples: u32,
+}
+
 /// Rasterizes and shades `draws` over `background`: bin, raster, shade. Every
 /// draw's vertices must have been through [`vertex::viewport_transform`] for this size.
 pub fn draw_frame(
     draws: &[Draw<'_>],
     background: Background<'_>,
-    width: u32,
-    height: u32,
+    target: Target,
     counters: &mut Counters,
     times: &mut StageTimes,
 ) -> Image {
@@ -48,13 +56,15 @@ pub fn draw_frame(
     let mut prims = Prims::new(draws);
     let chunks = timed(times, "bin", || bin::bin(draws));
     counters.chunks = chunks.len() as u64;
-    let vis = raster::VisBuffer::new(width, height);
+    let vis = raster::VisBuffer::new(target.width, target.height, target.samples);
     let out = timed(times, "setup+raster", || {
         raster::raster(draws, &prims.bases, &chunks, &vis)
     });
     counters.add(&out.counters);
     prims.clipped = out.clipped;
-    let (image, covered) = timed(times, "shade", || shade::shade(&prims, &vis, background));
+    let (image, covered, invocations) =
+        timed(times, "shade", || shade::shade(&prims, &vis, background));
     counters.pixels_shaded = covered;
+    counters.shader_invocations = invocations;
     image
 }

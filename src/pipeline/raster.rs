@@ -15,7 +15,7 @@
 use super::bin::Chunk;
 use super::clip::{classify, Clipped};
 use super::draw::{padded, triangle_ref, ClippedTri, Draw, PrimRef, NONE, PIECE_BITS};
-use super::setup::{to_window, Reject, Setup};
+use super::setup::{to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
@@ -36,23 +36,32 @@ fn unordered(k: u32) -> f32 {
     f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
 }
 
-/// Per sample, the nearest primitive so far and its depth.
+/// Per sample, the nearest primitive so far and its depth. Sample `j` of pixel `(x, y)` is
+/// cell `(y * width + x) * samples + j`.
 pub struct VisBuffer {
     pub width: u32,
     pub height: u32,
+    pub pattern: SamplePattern,
     cells: Vec<AtomicU64>,
 }
 
 const CLEAR: u64 = ((0xbf80_0000u64) << 32) | NONE as u64; // ordered(1.0), NONE
 
 impl VisBuffer {
-    pub fn new(width: u32, height: u32) -> Self {
-        let n = width as usize * height as usize;
+    /// A cleared buffer with the standard pattern of `samples` per pixel.
+    pub fn new(width: u32, height: u32, samples: u32) -> Self {
+        let pattern = SamplePattern::standard(samples);
+        let n = width as usize * height as usize * pattern.count();
         VisBuffer {
             width,
             height,
+            pattern,
             cells: (0..n).map(|_| AtomicU64::new(CLEAR)).collect(),
         }
+    }
+
+    pub fn samples(&self) -> usize {
+        self.pattern.count()
     }
 
     /// The depth test of one fragment at sample `i`: kept if nearer than what the sample
@@ -70,7 +79,7 @@ impl VisBuffer {
         }
     }
 
-    /// Depth and primitive kept at sample `i` ([`NONE`] and 1.0 where nothing was drawn).
+    /// Depth and primitive kept at cell `i` ([`NONE`] and 1.0 where nothing was drawn).
     #[inline]
     pub fn get(&self, i: usize) -> (f32, PrimRef) {
         let v = self.cells[i].load(Relaxed);
@@ -163,8 +172,8 @@ fn raster_triangle(
         Clipped::Culled => c.triangles_culled += 1,
         Clipped::Inside => {
             let pos = idx.map(|i| vb.pos[i]);
-            if let Some(s) = set_up(pos, width, height, c) {
-                rasterize(vis, &s, r, c);
+            if let Some(s) = set_up(pos, vis, c) {
+                raster_setup(vis, &s, r, c);
             }
         }
         Clipped::Polygon(fan) => {
@@ -178,13 +187,13 @@ fn raster_triangle(
                 let pos = v.map(|cv| cv.pos);
                 debug_assert!(k + 1 < 1 << PIECE_BITS);
                 let rk = r | (k as PrimRef + 1);
-                if let Some(s) = set_up(pos, width, height, c) {
+                if let Some(s) = set_up(pos, vis, c) {
                     clipped.push(ClippedTri {
                         r: rk,
                         draw: d as u32,
                         v,
                     });
-                    rasterize(vis, &s, rk, c);
+                    raster_setup(vis, &s, rk, c);
                 }
             }
         }
@@ -192,8 +201,22 @@ fn raster_triangle(
 }
 
 #[inline(always)]
-fn set_up(pos: [glam::Vec4; 3], width: u32, height: u32, c: &mut Counters) -> Option<Setup> {
-    match Setup::new(pos, width, height) {
+fn raster_setup(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
+    if vis.samples() == 1 {
+        rasterize(vis, s, r, c);
+    } else {
+        rasterize_samples(vis, s, r, c);
+    }
+}
+
+#[inline(always)]
+fn set_up(pos: [glam::Vec4; 3], vis: &VisBuffer, c: &mut Counters) -> Option<Setup> {
+    let set = if vis.samples() == 1 {
+        Setup::new(pos, vis.width, vis.height)
+    } else {
+        Setup::with_samples(pos, vis.width, vis.height, &vis.pattern)
+    };
+    match set {
         Ok(s) => {
             c.triangles_set_up += 1;
             Some(s)
@@ -209,7 +232,32 @@ fn set_up(pos: [glam::Vec4; 3], width: u32, height: u32, c: &mut Counters) -> Op
     }
 }
 
-/// Every sample of the triangle's bounding box, edge-tested, then depth-tested.
+/// The run `lo..=hi` (relative to the row's first pixel, `last` its final one) where every
+/// edge value `row[k] + x * step_x` reaches `m[k]`; `lo > hi` when there is none. A row of a
+/// convex triangle covers one run, so solving each edge exactly visits no pixel outside it.
+#[inline(always)]
+fn row_run(row: [i64; 3], edges: &[Edge; 3], m: [i64; 3], last: i64) -> (i64, i64) {
+    let (mut lo, mut hi) = (0i64, last);
+    for k in 0..3 {
+        let (e, step) = (row[k], edges[k].step_x);
+        if step > 0 {
+            if e < m[k] {
+                lo = lo.max((m[k] - e + step - 1) / step);
+            }
+        } else if step < 0 {
+            if e < m[k] {
+                hi = -1;
+            } else {
+                hi = hi.min((e - m[k]) / -step);
+            }
+        } else if e < m[k] {
+            hi = -1;
+        }
+    }
+    (lo, hi)
+}
+
+/// Every covered sample of the triangle, depth-tested: one sample per pixel at its centre.
 #[inline]
 fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     let width = vis.width as usize;
@@ -218,25 +266,7 @@ fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     let last = (s.max_x - s.min_x) as i64;
     let mut row = edges.map(|e| e.origin);
     for py in s.min_y..=s.max_y {
-        // A row of a convex triangle covers one run of samples: solve each edge for it
-        // exactly, so no sample outside the run is visited.
-        let (mut lo, mut hi) = (0i64, last);
-        for k in 0..3 {
-            let (e, step, m) = (row[k], edges[k].step_x, s.min_edge[k]);
-            if step > 0 {
-                if e < m {
-                    lo = lo.max((m - e + step - 1) / step);
-                }
-            } else if step < 0 {
-                if e < m {
-                    hi = -1;
-                } else {
-                    hi = hi.min((e - m) / -step);
-                }
-            } else if e < m {
-                hi = -1;
-            }
-        }
+        let (lo, hi) = row_run(row, &edges, s.min_edge, last);
         if lo <= hi {
             let base = py as usize * width + s.min_x as usize;
             let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
@@ -244,6 +274,49 @@ fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
                 debug_assert!(s.inside(e));
                 c.fragments += 1;
                 vis.test(base + px as usize, plane.depth(e), r);
+                e[0] += edges[0].step_x;
+                e[1] += edges[1].step_x;
+                e[2] += edges[2].step_x;
+            }
+        }
+        row[0] += edges[0].step_y;
+        row[1] += edges[1].step_y;
+        row[2] += edges[2].step_y;
+    }
+}
+
+/// [`rasterize`] for several samples per pixel: each sample's edge values are the centre's
+/// plus a constant per sample and edge; pixels are visited where any sample may be inside.
+#[inline]
+fn rasterize_samples(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
+    let n = vis.pattern.count();
+    let width = vis.width as usize;
+    let mut delta = [[0i64; 3]; 16];
+    for (d, &o) in delta.iter_mut().zip(&vis.pattern.offsets) {
+        *d = [0, 1, 2].map(|k| s.sample_delta(k, o));
+    }
+    let delta = &delta[..n];
+    // A pixel may hold a covered sample only where each edge reaches its bound with the
+    // most favourable sample.
+    let reach = [0, 1, 2].map(|k| s.min_edge[k] - delta.iter().map(|d| d[k]).max().unwrap());
+    let edges = s.edges_from(s.min_x, s.min_y);
+    let plane = s.depth_plane();
+    let last = (s.max_x - s.min_x) as i64;
+    let mut row = edges.map(|e| e.origin);
+    for py in s.min_y..=s.max_y {
+        let (lo, hi) = row_run(row, &edges, reach, last);
+        if lo <= hi {
+            let base = (py as usize * width + s.min_x as usize) * n;
+            let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
+            for px in lo..=hi {
+                let cell = base + px as usize * n;
+                for (j, d) in delta.iter().enumerate() {
+                    let es = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
+                    if s.inside(es) {
+                        c.fragments += 1;
+                        vis.test(cell + j, plane.depth(es), r);
+                    }
+                }
                 e[0] += edges[0].step_x;
                 e[1] += edges[1].step_x;
                 e[2] += edges[2].step_x;
@@ -287,7 +360,7 @@ mod tests {
 
     #[test]
     fn buffer_keeps_nearest_then_first_submitted() {
-        let vis = VisBuffer::new(2, 1);
+        let vis = VisBuffer::new(2, 1, 1);
         assert_eq!(vis.get(0), (1.0, NONE));
         vis.test(0, 0.5, 16);
         vis.test(0, 0.5, 24);

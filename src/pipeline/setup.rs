@@ -18,6 +18,80 @@ pub const SUBPIXEL_BITS: u32 = 8;
 pub const ONE: i64 = 1 << SUBPIXEL_BITS;
 const HALF: i64 = ONE / 2;
 
+/// Where the samples of a pixel lie: the standard multisample positions (Direct3D's and
+/// Vulkan's standard locations, which OpenGL implementations use), in fixed point relative
+/// to the pixel's top-left corner.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SamplePattern {
+    /// Sample offsets in 1/256 pixel.
+    pub offsets: Vec<(i64, i64)>,
+    /// Least and greatest offset in x and in y.
+    lo: (i64, i64),
+    hi: (i64, i64),
+}
+
+impl SamplePattern {
+    /// The standard pattern for `count` samples (1, 2, 4, 8 or 16); one sample lies at the
+    /// pixel centre.
+    ///
+    /// # Panics
+    /// For other counts (scene validation allows only these).
+    pub fn standard(count: u32) -> Self {
+        // In 1/16 pixel from the centre (D3D11 "standard sample positions").
+        let rel: &[(i64, i64)] = match count {
+            1 => &[(0, 0)],
+            2 => &[(4, 4), (-4, -4)],
+            4 => &[(-2, -6), (6, -2), (-6, 2), (2, 6)],
+            8 => &[
+                (1, -3),
+                (-1, 3),
+                (5, 1),
+                (-3, -5),
+                (-5, 5),
+                (-7, -1),
+                (3, 7),
+                (7, -7),
+            ],
+            16 => &[
+                (1, 1),
+                (-1, -3),
+                (-3, 2),
+                (4, -1),
+                (-5, -2),
+                (2, 5),
+                (5, 3),
+                (3, -5),
+                (-2, 6),
+                (0, -7),
+                (-4, -6),
+                (-6, 4),
+                (-8, 0),
+                (7, -4),
+                (6, 7),
+                (-7, -8),
+            ],
+            _ => panic!("{count} samples per pixel: 1, 2, 4, 8 or 16 only"),
+        };
+        let offsets: Vec<(i64, i64)> = rel
+            .iter()
+            .map(|&(x, y)| (HALF + x * ONE / 16, HALF + y * ONE / 16))
+            .collect();
+        let lo = (
+            offsets.iter().map(|o| o.0).min().unwrap(),
+            offsets.iter().map(|o| o.1).min().unwrap(),
+        );
+        let hi = (
+            offsets.iter().map(|o| o.0).max().unwrap(),
+            offsets.iter().map(|o| o.1).max().unwrap(),
+        );
+        SamplePattern { offsets, lo, hi }
+    }
+
+    pub fn count(&self) -> usize {
+        self.offsets.len()
+    }
+}
+
 /// A set-up triangle, ready to rasterize and interpolate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Setup {
@@ -36,7 +110,8 @@ pub struct Setup {
     /// (0 for top and left edges, 1 otherwise, so samples exactly on other edges are out).
     pub min_edge: [i64; 3],
 
-    /// Inclusive pixel bounds of the samples the triangle may cover, clamped to the target.
+    /// Inclusive bounds of the pixels with a sample the triangle may cover, clamped to the
+    /// target.
     pub min_x: i32,
     pub min_y: i32,
     pub max_x: i32,
@@ -123,9 +198,44 @@ pub fn sample_x(px: i32) -> i64 {
 
 impl Setup {
     /// Sets up a triangle from window positions ([`to_window`]: pixel x and y, window depth,
-    /// `1/w`), all in front of the eye and inside the guard band.
+    /// `1/w`), all in front of the eye and inside the guard band, for one sample per pixel
+    /// at its centre.
     #[inline(always)]
     pub fn new(win: [Vec4; 3], width: u32, height: u32) -> Result<Setup, Reject> {
+        Self::build(win, width, height, (HALF, HALF), (HALF, HALF), |s| {
+            s.covers(s.min_x, s.min_y)
+        })
+    }
+
+    /// [`Setup::new`] for the samples of `pattern`: the bounds hold every pixel with a sample
+    /// inside the triangle's bounding box.
+    #[inline(always)]
+    pub fn with_samples(
+        win: [Vec4; 3],
+        width: u32,
+        height: u32,
+        pattern: &SamplePattern,
+    ) -> Result<Setup, Reject> {
+        Self::build(win, width, height, pattern.lo, pattern.hi, |s| {
+            let (sx, sy) = (s.min_x as i64 * ONE, s.min_y as i64 * ONE);
+            pattern
+                .offsets
+                .iter()
+                .any(|&(ox, oy)| s.covers_point(sx + ox, sy + oy))
+        })
+    }
+
+    /// Setup with samples at offsets between `lo` and `hi` in each pixel; `covered` decides
+    /// whether a one-pixel triangle covers any of its samples.
+    #[inline(always)]
+    fn build(
+        win: [Vec4; 3],
+        width: u32,
+        height: u32,
+        lo: (i64, i64),
+        hi: (i64, i64),
+        covered: impl Fn(&Setup) -> bool,
+    ) -> Result<Setup, Reject> {
         let mut x = [0i64; 3];
         let mut y = [0i64; 3];
         let mut z = [0f32; 3];
@@ -152,11 +262,11 @@ impl Setup {
         }
         let (lo_x, hi_x) = (x.iter().min().unwrap(), x.iter().max().unwrap());
         let (lo_y, hi_y) = (y.iter().min().unwrap(), y.iter().max().unwrap());
-        // Pixels whose centres lie in [lo, hi]: ceil((lo - HALF) / ONE) ..= floor((hi - HALF) / ONE).
-        let min_x = (lo_x - HALF + ONE - 1).div_euclid(ONE).max(0);
-        let max_x = (hi_x - HALF).div_euclid(ONE).min(width as i64 - 1);
-        let min_y = (lo_y - HALF + ONE - 1).div_euclid(ONE).max(0);
-        let max_y = (hi_y - HALF).div_euclid(ONE).min(height as i64 - 1);
+        // Pixels with a sample in [lo, hi]: ceil((lo - hi_off) / ONE) ..= floor((hi - lo_off) / ONE).
+        let min_x = (lo_x - hi.0 + ONE - 1).div_euclid(ONE).max(0);
+        let max_x = (hi_x - lo.0).div_euclid(ONE).min(width as i64 - 1);
+        let min_y = (lo_y - hi.1 + ONE - 1).div_euclid(ONE).max(0);
+        let max_y = (hi_y - lo.1).div_euclid(ONE).min(height as i64 - 1);
         if min_x > max_x || min_y > max_y {
             return Err(Reject::NoSample);
         }
@@ -174,7 +284,7 @@ impl Setup {
             max_y: max_y as i32,
         };
         s.min_edge = [0, 1, 2].map(|k| -s.bias(k));
-        if s.min_x == s.max_x && s.min_y == s.max_y && !s.covers(s.min_x, s.min_y) {
+        if s.min_x == s.max_x && s.min_y == s.max_y && !covered(&s) {
             return Err(Reject::NoSample);
         }
         Ok(s)
@@ -226,8 +336,22 @@ impl Setup {
     /// Whether the centre of pixel `(px, py)` is covered under the fill rule.
     #[inline]
     pub fn covers(&self, px: i32, py: i32) -> bool {
-        let (sx, sy) = (sample_x(px), sample_x(py));
-        (0..3).all(|k| self.edge_at(k, sx, sy) + self.bias(k) >= 0)
+        self.covers_point(sample_x(px), sample_x(py))
+    }
+
+    /// Whether fixed-point point `(fx, fy)` is covered under the fill rule.
+    #[inline]
+    pub fn covers_point(&self, fx: i64, fy: i64) -> bool {
+        (0..3).all(|k| self.edge_at(k, fx, fy) + self.bias(k) >= 0)
+    }
+
+    /// How much edge `k`'s value changes from a pixel's centre to a sample at `offset`
+    /// (fixed point, from the pixel's corner).
+    #[inline(always)]
+    pub fn sample_delta(&self, k: usize, offset: (i64, i64)) -> i64 {
+        let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+        let (dx, dy) = (offset.0 - HALF, offset.1 - HALF);
+        (self.x[b] - self.x[a]) * dy - (self.y[b] - self.y[a]) * dx
     }
 
     /// The depth plane, for the rasterizer (setup itself and shading do not need it).

@@ -5,9 +5,10 @@
 //! background shader. Rows are shaded in parallel, each colour quantized as it is shaded
 //! (see [`to_unorm8`](super::resolve::to_unorm8)) straight into the output image.
 
+use super::draw::PrimRef;
 use super::draw::{padded, Fragment, Prims, NONE};
 use super::raster::VisBuffer;
-use super::resolve::to_unorm8;
+use super::resolve::{resolve_box, to_unorm8};
 use super::setup::Setup;
 use super::vertex::MAX_VARYINGS;
 use crate::Image;
@@ -32,30 +33,31 @@ fn unorm(c: Vec3) -> [u8; 3] {
 /// The background: a colour for every pixel no primitive covers.
 pub type Background<'a> = &'a (dyn Fn(u32, u32) -> Vec3 + Sync);
 
-/// Shades every pixel into an 8-bit RGB image (bands of rows in parallel); returns it and the
-/// number of pixels a primitive covers.
-pub fn shade(prims: &Prims<'_>, vis: &VisBuffer, background: Background<'_>) -> (Image, u64) {
+/// Shades every pixel into an 8-bit RGB image (bands of rows in parallel); returns it with
+/// the number of pixels a primitive covers and the number of shader runs.
+pub fn shade(prims: &Prims<'_>, vis: &VisBuffer, background: Background<'_>) -> (Image, u64, u64) {
     let (width, height) = (vis.width, vis.height);
     let mut data = vec![0u8; width as usize * height as usize * 3];
     let stride = width as usize * 3;
-    let covered = data
+    let (covered, invocations) = data
         .par_chunks_mut(stride * BLOCK as usize)
         .enumerate()
         .map(|(b, band)| {
             // Block by block within the band: neighbouring pixels mostly fetch the same or
             // adjacent primitives, so blocks keep their vertices in cache (whole rows did not).
-            let mut covered = 0;
+            let mut n = (0, 0);
             for x0 in (0..width).step_by(BLOCK as usize) {
                 let x1 = (x0 + BLOCK).min(width);
                 for (j, row) in band.chunks_exact_mut(stride).enumerate() {
                     let y = b as u32 * BLOCK + j as u32;
                     let span = &mut row[x0 as usize * 3..x1 as usize * 3];
-                    covered += shade_span(prims, vis, background, y, x0, span);
+                    let (c, i) = shade_span(prims, vis, background, y, x0, span);
+                    n = (n.0 + c, n.1 + i);
                 }
             }
-            covered
+            n
         })
-        .sum();
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
     (
         Image {
             width,
@@ -63,6 +65,7 @@ pub fn shade(prims: &Prims<'_>, vis: &VisBuffer, background: Background<'_>) -> 
             data,
         },
         covered,
+        invocations,
     )
 }
 
@@ -75,7 +78,8 @@ fn interpolate(out: &mut [f32], w: [f32; 3], v: [&[f32]; 3]) {
 /// Side of the square blocks pixels are shaded in.
 const BLOCK: u32 = 32;
 
-/// Shades the pixels `x0..` of row `y` that `out` holds (3 bytes each).
+/// Shades the pixels `x0..` of row `y` that `out` holds (3 bytes each); returns how many
+/// have a covered sample, and the shader runs.
 fn shade_span(
     prims: &Prims<'_>,
     vis: &VisBuffer,
@@ -83,29 +87,82 @@ fn shade_span(
     y: u32,
     x0: u32,
     out: &mut [u8],
-) -> u64 {
-    let (width, height) = (vis.width, vis.height);
+) -> (u64, u64) {
+    let width = vis.width as usize;
+    let n = vis.samples();
     let mut covered = 0;
-    let mut cached: Option<Current> = None;
-    let mut var = [0f32; MAX_VARYINGS];
-    let mut vx = [0f32; MAX_VARYINGS];
-    let mut vy = [0f32; MAX_VARYINGS];
-    let mut ddx = [0f32; MAX_VARYINGS];
-    let mut ddy = [0f32; MAX_VARYINGS];
+    let mut sh = Shader::default();
     for (x, px) in (x0..).zip(out.as_chunks_mut::<3>().0) {
-        let (depth, r) = vis.get(y as usize * width as usize + x as usize);
-        if r == NONE {
-            *px = unorm(background(x, y));
+        let pixel = y as usize * width + x as usize;
+        if n == 1 {
+            let (depth, r) = vis.get(pixel);
+            *px = if r == NONE {
+                unorm(background(x, y))
+            } else {
+                covered += 1;
+                sh.shade(prims, vis, r, x, y, depth)
+            };
             continue;
         }
-        covered += 1;
-        if cached.as_ref().map(|c| c.r) != Some(r) {
+        // Multisampling: the shader runs once per primitive among the pixel's samples; each
+        // sample takes its primitive's 8-bit colour, and the resolve is their mean.
+        let mut cells = [(0f32, NONE); 16];
+        for (j, c) in cells[..n].iter_mut().enumerate() {
+            *c = vis.get(pixel * n + j);
+        }
+        let cells = &cells[..n];
+        let mut sum = [0u32; 3];
+        let mut any = false;
+        for (j, &(depth, r)) in cells.iter().enumerate() {
+            if cells[..j].iter().any(|c| c.1 == r) {
+                continue; // shaded already
+            }
+            let count = cells[j..].iter().filter(|c| c.1 == r).count() as u32;
+            let rgb = if r == NONE {
+                unorm(background(x, y))
+            } else {
+                any = true;
+                sh.shade(prims, vis, r, x, y, depth)
+            };
+            for (s, v) in sum.iter_mut().zip(rgb) {
+                *s += v as u32 * count;
+            }
+        }
+        covered += any as u64;
+        *px = resolve_box(sum, n as u32);
+    }
+    (covered, sh.invocations)
+}
+
+/// Runs fragment shaders, keeping the last primitive's setup while pixels share it.
+#[derive(Default)]
+struct Shader {
+    cached: Option<Current>,
+    invocations: u64,
+}
+
+impl Shader {
+    /// The 8-bit colour of primitive `r` at pixel `(x, y)`: varyings interpolated at the
+    /// pixel centre (GLSL's default, also under multisampling), derivatives over the quad.
+    fn shade(
+        &mut self,
+        prims: &Prims<'_>,
+        vis: &VisBuffer,
+        r: PrimRef,
+        x: u32,
+        y: u32,
+        depth: f32,
+    ) -> [u8; 3] {
+        let (width, height) = (vis.width, vis.height);
+        self.invocations += 1;
+        if self.cached.as_ref().map(|c| c.r) != Some(r) {
             let (d, pos, v) = prims.fetch(r);
-            let s = Setup::new(pos, width, height).expect("a kept primitive sets up");
+            let s = Setup::with_samples(pos, width, height, &vis.pattern)
+                .expect("a kept primitive sets up");
             // Varyings in the setup's corner order.
             let n = v[0].len();
             let v = s.order.map(|o| padded(v[o]));
-            cached = Some(Current {
+            self.cached = Some(Current {
                 r,
                 draw: d,
                 setup: s,
@@ -119,8 +176,13 @@ fn shade_span(
             n,
             v,
             ..
-        } = cached.as_ref().unwrap();
+        } = self.cached.as_ref().unwrap();
         let n = *n;
+        let mut var = [0f32; MAX_VARYINGS];
+        let mut vx = [0f32; MAX_VARYINGS];
+        let mut vy = [0f32; MAX_VARYINGS];
+        let mut ddx = [0f32; MAX_VARYINGS];
+        let mut ddy = [0f32; MAX_VARYINGS];
         let vr = [&v[0][..], &v[1][..], &v[2][..]];
         let at = |px: u32, py: u32, out: &mut [f32]| -> bool {
             match s.weights_at(px as f64 + 0.5, py as f64 + 0.5) {
@@ -132,7 +194,7 @@ fn shade_span(
             }
         };
         if !at(x, y, &mut var[..n]) {
-            // The sample is covered, so its weights exist; keep NaN-free output regardless.
+            // Where the plane does not reach the centre in front of the eye; keep NaN-free.
             var[..n].fill(0.0);
         }
         // Fine derivatives over the 2x2 quad: the other column (row) of the pair.
@@ -154,7 +216,6 @@ fn shade_span(
             ddx: &ddx[..n],
             ddy: &ddy[..n],
         };
-        *px = unorm(prims.draws[*d].shader.shade(&frag));
+        unorm(prims.draws[*d].shader.shade(&frag))
     }
-    covered
 }

@@ -18,6 +18,8 @@ pub struct Counters {
     /// Samples that passed the edge test (each then depth-tested once).
     pub fragments: u64,
     pub pixels_shaded: u64,
+    /// Fragment shader runs: one per pixel per primitive covering any of its samples.
+    pub shader_invocations: u64,
 }
 
 impl Counters {
@@ -33,6 +35,7 @@ impl Counters {
         self.chunks += o.chunks;
         self.fragments += o.fragments;
         self.pixels_shaded += o.pixels_shaded;
+        self.shader_invocations += o.shader_invocations;
     }
 }
 

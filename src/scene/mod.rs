@@ -70,6 +70,8 @@ pub struct Scene {
 pub struct Frame {
     pub width: u32,
     pub height: u32,
+    /// Multisample count: 1, 2, 4, 8 or 16 samples per pixel.
+    pub samples: u32,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -3,6 +3,8 @@
 use super::Scene;
 use crate::Error;
 
+/// Most samples a frame may hold (its visibility buffer is 8 bytes a sample: 2 GiB).
+const MAX_SAMPLES: u64 = 1 << 28;
 /// Largest frame: 16384 per side and at most this many pixels in all.
 pub const MAX_PIXELS: u64 = 100_000_000;
 
@@ -58,6 +60,22 @@ impl Scene {
             return Err(Error::Scene(format!(
                 "frame.width x frame.height must be at most {MAX_PIXELS} pixels, got {}x{} = {px}",
                 f.width, f.height
+            )));
+        }
+        if ![1, 2, 4, 8, 16].contains(&f.samples) {
+            return Err(Error::Scene(format!(
+                "frame.samples must be 1, 2, 4, 8 or 16, got {}",
+                f.samples
+            )));
+        }
+        if px * f.samples as u64 > MAX_SAMPLES {
+            return Err(Error::Scene(format!(
+                "frame.width x frame.height x frame.samples must be at most {MAX_SAMPLES} \
+                 samples (8 bytes each), got {}x{}x{} = {}",
+                f.width,
+                f.height,
+                f.samples,
+                px * f.samples as u64
             )));
         }
 
