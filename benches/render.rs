@@ -58,7 +58,11 @@ fn stages(c: &mut Criterion) {
     g.bench_function("shade/1920x1080", |b| {
         b.iter(|| shade::shade(&prims, &vis, &bgf))
     });
-    let (image, _, _) = shade::shade(&prims, &vis, &bgf);
+    let (colors, _, _) = shade::shade(&prims, &vis, &bgf);
+    g.bench_function("resolve/1920x1080", |b| {
+        b.iter(|| stormsea::pipeline::resolve::resolve(colors.clone(), w, h, 1))
+    });
+    let image = stormsea::pipeline::resolve::resolve(colors, w, h, 1);
     g.bench_function("encode/1920x1080", |b| {
         b.iter(|| stormsea::output::encode_png(&image).unwrap())
     });

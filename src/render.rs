@@ -138,11 +138,15 @@ impl Shading {
                 vertices: ocean,
                 indices: &geometry.grid,
                 shader: &self.ocean,
+                blend: pipeline::Blend::Opaque,
+                cull: pipeline::Cull::None,
             },
             Draw {
                 vertices: clouds,
                 indices: &geometry.clouds,
                 shader: &self.clouds,
+                blend: pipeline::Blend::Opaque,
+                cull: pipeline::Cull::None,
             },
         ]
     }

@@ -53,6 +53,8 @@ pub fn draw_samples(
         vertices: &vb,
         indices: &tris,
         shader: &shader,
+        blend: pipeline::Blend::Opaque,
+        cull: pipeline::Cull::None,
     }];
     let mut counters = Counters::default();
     let mut times = StageTimes::default();

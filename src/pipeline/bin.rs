@@ -23,11 +23,14 @@ pub struct Chunk {
     pub end: usize,
 }
 
-/// The chunks of all draws, nearest first (by the window depth of a few of their vertices;
+/// The chunks of the opaque draws, nearest first (by the window depth of a few of their vertices;
 /// ties keep submission order).
 pub fn bin(draws: &[Draw<'_>]) -> Vec<Chunk> {
     let mut chunks = Vec::new();
     for (d, draw) in draws.iter().enumerate() {
+        if draw.blend != super::draw::Blend::Opaque {
+            continue; // blended draws come after, in order (see super::blend)
+        }
         let n = draw.indices.triangle_count();
         let mut s = 0;
         while s < n {

@@ -57,6 +57,29 @@ pub struct Fragment<'a> {
 /// A fragment shader: returns linear RGB (written to 8 bits as is, no gamma, like the GPU path).
 pub trait FragmentShader: Sync {
     fn shade(&self, frag: &Fragment) -> Vec3;
+
+    /// RGB and alpha, for blended draws ([`Blend::Over`]); opaque by default.
+    fn shade_rgba(&self, frag: &Fragment) -> Vec4 {
+        self.shade(frag).extend(1.0)
+    }
+}
+
+/// How a draw's fragments reach the colour buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Blend {
+    /// Depth test `less` and depth writes: only the nearest fragment of a sample counts.
+    Opaque,
+    /// `glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA)` with depth test `less` against the
+    /// opaque draws and no depth writes, in submission order, after every opaque draw.
+    Over,
+}
+
+/// Which triangles a draw discards by facing (`glCullFace`; front faces are
+/// counter-clockwise in window coordinates with y up, GL's default).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cull {
+    None,
+    Back,
 }
 
 /// One draw call.
@@ -64,6 +87,8 @@ pub struct Draw<'a> {
     pub vertices: &'a VertexBuffer,
     pub indices: &'a dyn Indices,
     pub shader: &'a dyn FragmentShader,
+    pub blend: Blend,
+    pub cull: Cull,
 }
 
 /// Reference to a primitive, ordered as submitted: triangle `t` (global number, draw bases

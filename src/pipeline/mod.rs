@@ -4,7 +4,8 @@
 //! ```text
 //! vertex::run ──> vertex::viewport_transform (outcodes, window positions) ──> bin (chunks,
 //! near first) ──> raster (clip::classify, setup::Setup, visibility buffer: depth less, ties
-//! by submission order) ──> shade (once per pixel, quad derivatives; resolve::to_unorm8)
+//! by submission order) ──> shade (once per pixel per primitive, quad derivatives, 8 bits per
+//! sample) ──> blend (blended draws in submission order) ──> resolve (samples to pixels)
 //! ```
 //!
 //! Every stage is deterministic: the visibility buffer keeps an order-independent minimum
@@ -12,6 +13,7 @@
 //! byte-identical for any thread count.
 
 pub mod bin;
+pub mod blend;
 pub mod clip;
 pub mod draw;
 pub mod raster;
@@ -21,7 +23,7 @@ pub mod shade;
 pub mod stats;
 pub mod vertex;
 
-pub use draw::{Draw, Fragment, FragmentShader, Indices, PrimRef, Prims};
+pub use draw::{Blend, Cull, Draw, Fragment, FragmentShader, Indices, PrimRef, Prims};
 pub use shade::Background;
 pub use stats::{timed, Counters, StageTimes};
 pub use vertex::{VertexBuffer, MAX_VARYINGS};
@@ -56,15 +58,23 @@ pub fn draw_frame(
     let mut prims = Prims::new(draws);
     let chunks = timed(times, "bin", || bin::bin(draws));
     counters.chunks = chunks.len() as u64;
-    let vis = raster::VisBuffer::new(target.width, target.height, target.samples);
-    let out = timed(times, "setup+raster", || {
-        raster::raster(draws, &prims.bases, &chunks, &vis)
+    let (vis, out) = timed(times, "setup+raster", || {
+        let vis = raster::VisBuffer::new(target.width, target.height, target.samples);
+        let out = raster::raster(draws, &prims.bases, &chunks, &vis);
+        (vis, out)
     });
     counters.add(&out.counters);
     prims.clipped = out.clipped;
-    let (image, covered, invocations) =
+    let (mut colors, covered, invocations) =
         timed(times, "shade", || shade::shade(&prims, &vis, background));
     counters.pixels_shaded = covered;
     counters.shader_invocations = invocations;
-    image
+    timed(times, "blend", || {
+        blend::blend(&mut prims, &vis, &mut colors, counters)
+    });
+    let samples = vis.samples();
+    drop(vis);
+    timed(times, "resolve", || {
+        resolve::resolve(colors, target.width, target.height, samples)
+    })
 }

@@ -14,7 +14,7 @@
 
 use super::bin::Chunk;
 use super::clip::{classify, Clipped};
-use super::draw::{padded, triangle_ref, ClippedTri, Draw, PrimRef, NONE, PIECE_BITS};
+use super::draw::{padded, triangle_ref, ClippedTri, Cull, Draw, PrimRef, NONE, PIECE_BITS};
 use super::setup::{to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
 use rayon::prelude::*;
@@ -56,7 +56,11 @@ impl VisBuffer {
             width,
             height,
             pattern,
-            cells: (0..n).map(|_| AtomicU64::new(CLEAR)).collect(),
+            // Cleared in parallel: at 4 samples and 1080p it is 66 MB.
+            cells: (0..n)
+                .into_par_iter()
+                .map(|_| AtomicU64::new(CLEAR))
+                .collect(),
         }
     }
 
@@ -173,7 +177,11 @@ fn raster_triangle(
         Clipped::Inside => {
             let pos = idx.map(|i| vb.pos[i]);
             if let Some(s) = set_up(pos, vis, c) {
-                raster_setup(vis, &s, r, c);
+                if draw.cull == Cull::Back && !s.front_facing() {
+                    c.triangles_backface += 1;
+                } else {
+                    raster_setup(vis, &s, r, c);
+                }
             }
         }
         Clipped::Polygon(fan) => {
@@ -188,6 +196,10 @@ fn raster_triangle(
                 debug_assert!(k + 1 < 1 << PIECE_BITS);
                 let rk = r | (k as PrimRef + 1);
                 if let Some(s) = set_up(pos, vis, c) {
+                    if draw.cull == Cull::Back && !s.front_facing() {
+                        c.triangles_backface += 1;
+                        continue;
+                    }
                     clipped.push(ClippedTri {
                         r: rk,
                         draw: d as u32,
@@ -209,8 +221,9 @@ fn raster_setup(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     }
 }
 
+/// Sets a triangle up for the buffer's sample pattern, counting why it was dropped.
 #[inline(always)]
-fn set_up(pos: [glam::Vec4; 3], vis: &VisBuffer, c: &mut Counters) -> Option<Setup> {
+pub(super) fn set_up(pos: [glam::Vec4; 3], vis: &VisBuffer, c: &mut Counters) -> Option<Setup> {
     let set = if vis.samples() == 1 {
         Setup::new(pos, vis.width, vis.height)
     } else {
@@ -236,7 +249,7 @@ fn set_up(pos: [glam::Vec4; 3], vis: &VisBuffer, c: &mut Counters) -> Option<Set
 /// edge value `row[k] + x * step_x` reaches `m[k]`; `lo > hi` when there is none. A row of a
 /// convex triangle covers one run, so solving each edge exactly visits no pixel outside it.
 #[inline(always)]
-fn row_run(row: [i64; 3], edges: &[Edge; 3], m: [i64; 3], last: i64) -> (i64, i64) {
+pub(super) fn row_run(row: [i64; 3], edges: &[Edge; 3], m: [i64; 3], last: i64) -> (i64, i64) {
     let (mut lo, mut hi) = (0i64, last);
     for k in 0..3 {
         let (e, step) = (row[k], edges[k].step_x);

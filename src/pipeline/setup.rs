@@ -290,6 +290,13 @@ impl Setup {
         Ok(s)
     }
 
+    /// Whether the triangle as given is counter-clockwise with y up (GL's front face). In
+    /// this y-down space that is a negative area, which setup fixed by swapping corners.
+    #[inline]
+    pub fn front_facing(&self) -> bool {
+        self.order[1] == 2
+    }
+
     /// Top-left bias of edge `k`: 0 for top and left edges, -1 otherwise (so `E >= 0` after
     /// the bias means inside, `E == 0` on a top or left edge included).
     #[inline]

@@ -2,17 +2,15 @@
 //!
 //! Varyings are interpolated perspective-correctly at the pixel centre; their derivatives are
 //! the quad differences described at [`Fragment`]. Pixels no primitive covers take the
-//! background shader. Rows are shaded in parallel, each colour quantized as it is shaded
-//! (see [`to_unorm8`](super::resolve::to_unorm8)) straight into the output image.
+//! background shader. Bands of rows are shaded in parallel, each colour quantized to 8 bits
+//! per sample as it is shaded (see [`to_unorm8`](super::resolve::to_unorm8)).
 
-use super::draw::PrimRef;
-use super::draw::{padded, Fragment, Prims, NONE};
+use super::draw::{padded, Blend, Fragment, PrimRef, Prims, NONE};
 use super::raster::VisBuffer;
-use super::resolve::{resolve_box, to_unorm8};
+use super::resolve::to_unorm8;
 use super::setup::Setup;
 use super::vertex::MAX_VARYINGS;
-use crate::Image;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 /// The primitive last shaded, kept while consecutive pixels share it.
@@ -26,47 +24,45 @@ struct Current {
 }
 
 #[inline]
-fn unorm(c: Vec3) -> [u8; 3] {
+pub(super) fn unorm(c: Vec3) -> [u8; 3] {
     [to_unorm8(c.x), to_unorm8(c.y), to_unorm8(c.z)]
 }
 
 /// The background: a colour for every pixel no primitive covers.
 pub type Background<'a> = &'a (dyn Fn(u32, u32) -> Vec3 + Sync);
 
-/// Shades every pixel into an 8-bit RGB image (bands of rows in parallel); returns it with
-/// the number of pixels a primitive covers and the number of shader runs.
-pub fn shade(prims: &Prims<'_>, vis: &VisBuffer, background: Background<'_>) -> (Image, u64, u64) {
+/// Shades every pixel (bands of rows in parallel) into 8-bit colours per sample (cell
+/// `pixel * samples + j`, as the visibility buffer); returns them with the number of pixels a
+/// primitive covers and the number of shader runs.
+pub fn shade(
+    prims: &Prims<'_>,
+    vis: &VisBuffer,
+    background: Background<'_>,
+) -> (Vec<[u8; 3]>, u64, u64) {
     let (width, height) = (vis.width, vis.height);
-    let mut data = vec![0u8; width as usize * height as usize * 3];
-    let stride = width as usize * 3;
+    let n = vis.samples();
+    let mut data = vec![[0u8; 3]; width as usize * height as usize * n];
+    let stride = width as usize * n;
     let (covered, invocations) = data
         .par_chunks_mut(stride * BLOCK as usize)
         .enumerate()
         .map(|(b, band)| {
             // Block by block within the band: neighbouring pixels mostly fetch the same or
             // adjacent primitives, so blocks keep their vertices in cache (whole rows did not).
-            let mut n = (0, 0);
+            let mut count = (0, 0);
             for x0 in (0..width).step_by(BLOCK as usize) {
                 let x1 = (x0 + BLOCK).min(width);
                 for (j, row) in band.chunks_exact_mut(stride).enumerate() {
                     let y = b as u32 * BLOCK + j as u32;
-                    let span = &mut row[x0 as usize * 3..x1 as usize * 3];
+                    let span = &mut row[x0 as usize * n..x1 as usize * n];
                     let (c, i) = shade_span(prims, vis, background, y, x0, span);
-                    n = (n.0 + c, n.1 + i);
+                    count = (count.0 + c, count.1 + i);
                 }
             }
-            n
+            count
         })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-    (
-        Image {
-            width,
-            height,
-            data,
-        },
-        covered,
-        invocations,
-    )
+    (data, covered, invocations)
 }
 
 fn interpolate(out: &mut [f32], w: [f32; 3], v: [&[f32]; 3]) {
@@ -78,73 +74,58 @@ fn interpolate(out: &mut [f32], w: [f32; 3], v: [&[f32]; 3]) {
 /// Side of the square blocks pixels are shaded in.
 const BLOCK: u32 = 32;
 
-/// Shades the pixels `x0..` of row `y` that `out` holds (3 bytes each); returns how many
-/// have a covered sample, and the shader runs.
+/// Shades the pixels `x0..` of row `y` whose samples `out` holds; returns how many have a
+/// covered sample, and the shader runs. Under multisampling the shader runs once per
+/// primitive among a pixel's samples, and each sample takes its primitive's colour.
 fn shade_span(
     prims: &Prims<'_>,
     vis: &VisBuffer,
     background: Background<'_>,
     y: u32,
     x0: u32,
-    out: &mut [u8],
+    out: &mut [[u8; 3]],
 ) -> (u64, u64) {
     let width = vis.width as usize;
     let n = vis.samples();
     let mut covered = 0;
     let mut sh = Shader::default();
-    for (x, px) in (x0..).zip(out.as_chunks_mut::<3>().0) {
+    for (x, px) in (x0..).zip(out.chunks_exact_mut(n)) {
         let pixel = y as usize * width + x as usize;
-        if n == 1 {
-            let (depth, r) = vis.get(pixel);
-            *px = if r == NONE {
-                unorm(background(x, y))
-            } else {
-                covered += 1;
-                sh.shade(prims, vis, r, x, y, depth)
-            };
-            continue;
-        }
-        // Multisampling: the shader runs once per primitive among the pixel's samples; each
-        // sample takes its primitive's 8-bit colour, and the resolve is their mean.
         let mut cells = [(0f32, NONE); 16];
         for (j, c) in cells[..n].iter_mut().enumerate() {
             *c = vis.get(pixel * n + j);
         }
         let cells = &cells[..n];
-        let mut sum = [0u32; 3];
         let mut any = false;
         for (j, &(depth, r)) in cells.iter().enumerate() {
-            if cells[..j].iter().any(|c| c.1 == r) {
-                continue; // shaded already
+            if let Some(k) = cells[..j].iter().position(|c| c.1 == r) {
+                px[j] = px[k]; // this primitive is shaded already
+                continue;
             }
-            let count = cells[j..].iter().filter(|c| c.1 == r).count() as u32;
-            let rgb = if r == NONE {
+            px[j] = if r == NONE {
                 unorm(background(x, y))
             } else {
                 any = true;
-                sh.shade(prims, vis, r, x, y, depth)
+                let c = sh.shade(prims, vis, r, x, y, depth);
+                unorm(c.truncate())
             };
-            for (s, v) in sum.iter_mut().zip(rgb) {
-                *s += v as u32 * count;
-            }
         }
         covered += any as u64;
-        *px = resolve_box(sum, n as u32);
     }
     (covered, sh.invocations)
 }
 
 /// Runs fragment shaders, keeping the last primitive's setup while pixels share it.
 #[derive(Default)]
-struct Shader {
+pub(super) struct Shader {
     cached: Option<Current>,
-    invocations: u64,
+    pub(super) invocations: u64,
 }
 
 impl Shader {
-    /// The 8-bit colour of primitive `r` at pixel `(x, y)`: varyings interpolated at the
-    /// pixel centre (GLSL's default, also under multisampling), derivatives over the quad.
-    fn shade(
+    /// The colour and alpha of primitive `r` at pixel `(x, y)`: varyings interpolated at
+    /// the pixel centre (GLSL's default, also under multisampling), derivatives over the quad.
+    pub(super) fn shade(
         &mut self,
         prims: &Prims<'_>,
         vis: &VisBuffer,
@@ -152,7 +133,7 @@ impl Shader {
         x: u32,
         y: u32,
         depth: f32,
-    ) -> [u8; 3] {
+    ) -> Vec4 {
         let (width, height) = (vis.width, vis.height);
         self.invocations += 1;
         if self.cached.as_ref().map(|c| c.r) != Some(r) {
@@ -216,6 +197,10 @@ impl Shader {
             ddx: &ddx[..n],
             ddy: &ddy[..n],
         };
-        unorm(prims.draws[*d].shader.shade(&frag))
+        let shader = prims.draws[*d].shader;
+        match prims.draws[*d].blend {
+            Blend::Opaque => shader.shade(&frag).extend(1.0),
+            Blend::Over => shader.shade_rgba(&frag),
+        }
     }
 }

@@ -9,6 +9,8 @@ pub struct Counters {
     pub vertices_culled: u64,
     pub triangles_in: u64,
     pub triangles_culled: u64,
+    /// Set-up triangles dropped for facing ([`Cull::Back`](super::draw::Cull)).
+    pub triangles_backface: u64,
     pub triangles_clipped: u64,
     pub triangles_degenerate: u64,
     pub triangles_no_sample: u64,
@@ -20,6 +22,8 @@ pub struct Counters {
     pub pixels_shaded: u64,
     /// Fragment shader runs: one per pixel per primitive covering any of its samples.
     pub shader_invocations: u64,
+    /// Samples that blended draws wrote (passed coverage and depth).
+    pub blended_samples: u64,
 }
 
 impl Counters {
@@ -28,6 +32,7 @@ impl Counters {
         self.vertices_culled += o.vertices_culled;
         self.triangles_in += o.triangles_in;
         self.triangles_culled += o.triangles_culled;
+        self.triangles_backface += o.triangles_backface;
         self.triangles_clipped += o.triangles_clipped;
         self.triangles_degenerate += o.triangles_degenerate;
         self.triangles_no_sample += o.triangles_no_sample;
@@ -36,6 +41,7 @@ impl Counters {
         self.fragments += o.fragments;
         self.pixels_shaded += o.pixels_shaded;
         self.shader_invocations += o.shader_invocations;
+        self.blended_samples += o.blended_samples;
     }
 }
 

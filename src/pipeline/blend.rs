@@ -1,0 +1,186 @@
+//! The blended pass: draws with [`Blend::Over`], after every opaque draw, in submission order.
+//!
+//! Each sample a blended triangle covers is depth-tested (`less`) against the opaque depth the
+//! visibility buffer kept; blended draws write no depth, so every one of their fragments in
+//! front of the opaque scene blends: `dst = src.rgb * a + dst * (1 - a)` per sample, in the
+//! 8-bit colour buffer (rounded after each blend, as a GPU's RGBA8 target). The shader runs
+//! once per pixel per triangle, as in the opaque pass.
+//!
+//! Blending does not commute, so per sample the order must be submission order. Triangles are
+//! binned into bands of rows (one list per band, in submission order); bands run in parallel,
+//! each taking its list in order, so the result is the same for any thread count.
+
+use super::clip::{classify, Clipped};
+use super::draw::{padded, triangle_ref, Blend, ClippedTri, Cull, PrimRef, Prims};
+use super::raster::{row_run, set_up, VisBuffer};
+use super::resolve::to_unorm8;
+use super::setup::{to_window, Setup};
+use super::shade::Shader;
+use super::stats::Counters;
+use rayon::prelude::*;
+
+/// Rows per band.
+const BAND: u32 = 16;
+
+/// Blends every [`Blend::Over`] draw into the per-sample `colors` (see
+/// [`shade`](super::shade::shade)). Clipped pieces join `prims.clipped`.
+pub fn blend(prims: &mut Prims<'_>, vis: &VisBuffer, colors: &mut [[u8; 3]], c: &mut Counters) {
+    if prims.draws.iter().all(|d| d.blend == Blend::Opaque) {
+        return;
+    }
+    let bands = bin_bands(prims, vis, c);
+    let prims = &*prims;
+    let n = vis.samples();
+    let rows = vis.width as usize * n * BAND as usize;
+    let counts: Vec<Counters> = colors
+        .par_chunks_mut(rows)
+        .zip(&bands)
+        .enumerate()
+        .map(|(b, (band, list))| blend_band(prims, vis, b as u32 * BAND, band, list))
+        .collect();
+    for k in &counts {
+        c.add(k);
+    }
+}
+
+/// Classifies, clips and sets up the blended draws' triangles in submission order, and lists
+/// each under every band its pixel bounds touch.
+fn bin_bands(prims: &mut Prims<'_>, vis: &VisBuffer, c: &mut Counters) -> Vec<Vec<PrimRef>> {
+    let (width, height) = (vis.width, vis.height);
+    let mut bands = vec![Vec::new(); height.div_ceil(BAND) as usize];
+    let mut clipped = Vec::new();
+    let draws = prims.draws;
+    for (d, draw) in draws.iter().enumerate() {
+        if draw.blend == Blend::Opaque {
+            continue;
+        }
+        let vb = draw.vertices;
+        let mut push = |s: &Setup, r: PrimRef, c: &mut Counters| {
+            if draw.cull == Cull::Back && !s.front_facing() {
+                c.triangles_backface += 1;
+                return false;
+            }
+            for band in
+                &mut bands[(s.min_y as u32 / BAND) as usize..=(s.max_y as u32 / BAND) as usize]
+            {
+                band.push(r);
+            }
+            true
+        };
+        for t in 0..draw.indices.triangle_count() {
+            c.triangles_in += 1;
+            let r = triangle_ref(prims.bases[d] + t);
+            let idx = draw.indices.triangle(t).map(|i| i as usize);
+            let codes = idx.map(|i| vb.code[i]);
+            let clip = || idx.map(|i| vb.clip_position(i, width, height));
+            match classify(codes, clip, || idx.map(|i| padded(vb.varyings(i)))) {
+                Clipped::Culled => c.triangles_culled += 1,
+                Clipped::Inside => {
+                    if let Some(s) = set_up(idx.map(|i| vb.pos[i]), vis, c) {
+                        push(&s, r, c);
+                    }
+                }
+                Clipped::Polygon(fan) => {
+                    c.triangles_clipped += 1;
+                    for (k, tri) in fan.chunks_exact(3).enumerate() {
+                        let mut v = [tri[0], tri[1], tri[2]];
+                        for cv in &mut v {
+                            cv.pos = to_window(cv.pos, width, height);
+                        }
+                        let rk = r | (k as PrimRef + 1);
+                        if let Some(s) = set_up(v.map(|cv| cv.pos), vis, c) {
+                            if push(&s, rk, c) {
+                                clipped.push(ClippedTri {
+                                    r: rk,
+                                    draw: d as u32,
+                                    v,
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    prims.clipped.extend(clipped);
+    prims.clipped.sort_unstable_by_key(|c| c.r);
+    bands
+}
+
+/// One band: its triangles in order, each sample depth-tested against the opaque depth.
+fn blend_band(
+    prims: &Prims<'_>,
+    vis: &VisBuffer,
+    y0: u32,
+    colors: &mut [[u8; 3]],
+    list: &[PrimRef],
+) -> Counters {
+    let mut c = Counters::default();
+    let mut sh = Shader::default();
+    let n = vis.samples();
+    let width = vis.width as usize;
+    let y1 = (y0 + BAND).min(vis.height) as i32 - 1;
+    for &r in list {
+        let (_, pos, _) = prims.fetch(r);
+        let s = Setup::with_samples(pos, vis.width, vis.height, &vis.pattern)
+            .expect("a binned primitive sets up");
+        let mut delta = [[0i64; 3]; 16];
+        for (d, &o) in delta.iter_mut().zip(&vis.pattern.offsets) {
+            *d = [0, 1, 2].map(|k| s.sample_delta(k, o));
+        }
+        let delta = &delta[..n];
+        let reach = [0, 1, 2].map(|k| s.min_edge[k] - delta.iter().map(|d| d[k]).max().unwrap());
+        let (ra, rb) = (s.min_y.max(y0 as i32), s.max_y.min(y1));
+        if ra > rb {
+            continue;
+        }
+        let edges = s.edges_from(s.min_x, ra);
+        let plane = s.depth_plane();
+        let last = (s.max_x - s.min_x) as i64;
+        let mut row = edges.map(|e| e.origin);
+        for py in ra..=rb {
+            let (lo, hi) = row_run(row, &edges, reach, last);
+            let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
+            for px in lo..=hi {
+                let x = s.min_x + px as i32;
+                let pixel = py as usize * width + x as usize;
+                let local = (py as usize - y0 as usize) * width + x as usize;
+                // Samples covered and in front of the opaque scene.
+                let mut mask = 0u32;
+                let mut depth = 1.0;
+                for (j, d) in delta.iter().enumerate() {
+                    let es = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
+                    if s.inside(es) {
+                        c.fragments += 1;
+                        let z = plane.depth(es);
+                        if z < vis.get(pixel * n + j).0 {
+                            mask |= 1 << j;
+                            depth = z;
+                        }
+                    }
+                }
+                if mask != 0 {
+                    let rgba = sh.shade(prims, vis, r, x as u32, py as u32, depth);
+                    let a = rgba.w.clamp(0.0, 1.0);
+                    let src = rgba.truncate().clamp(glam::Vec3::ZERO, glam::Vec3::ONE) * a;
+                    for j in (0..n).filter(|j| mask & (1 << j) != 0) {
+                        let dst = &mut colors[local * n + j];
+                        for k in 0..3 {
+                            *dst.get_mut(k).unwrap() =
+                                to_unorm8(src[k] + dst[k] as f32 / 255.0 * (1.0 - a));
+                        }
+                        c.blended_samples += 1;
+                    }
+                }
+                e[0] += edges[0].step_x;
+                e[1] += edges[1].step_x;
+                e[2] += edges[2].step_x;
+            }
+            row[0] += edges[0].step_y;
+            row[1] += edges[1].step_y;
+            row[2] += edges[2].step_y;
+        }
+    }
+    c.shader_invocations = sh.invocations;
+    c
+}
