@@ -1,22 +1,23 @@
 //! One frame from a scene: geometry, vertex stage, then the pipeline (or the wireframe view).
 //! This is the only module that knows both the scene's contents and the pipeline.
 
-use crate::geometry::{BlockMask, Camera, CloudMesh, OceanGrid};
+use crate::geometry::{BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
 use crate::lane::Lane;
 use crate::output::{wireframe, WireLayer};
 use crate::pipeline::VertexBuffer;
 use crate::pipeline::{self, timed, Counters, Draw, StageTimes};
-use crate::scene::Scene;
+use crate::scene::{CloudModel, Scene};
 use crate::shaders::background::{background, BackgroundUniforms};
 use crate::shaders::cloud::{
     cloud_vertex, CloudFragmentUniforms, CloudVaryings, CloudVertexUniforms,
 };
+use crate::shaders::cloud_report::CloudReportUniforms;
 use crate::shaders::ocean_fragment::OceanFragmentUniforms;
 use crate::shaders::ocean_vertex::{
     ocean_vertex_lanes, OceanVaryings, OceanVertexUniforms, RowNoise,
 };
 use crate::{Error, Image};
-use glam::{Mat3, Vec4};
+use glam::{Mat3, Vec3, Vec4};
 
 /// What to draw.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -74,9 +75,15 @@ impl Geometry {
             || OceanGrid::build_where(scene, |x, z| !cull || mask.vertex_needed(x, z, n)),
             // A UV sphere lies inside its ball, so the ball test is conservative.
             || {
-                CloudMesh::build_visible(&scene.clouds, |s| {
-                    !cull || camera.may_see_sphere(s.center, s.radius)
-                })
+                let visible = |s: &Sphere| !cull || camera.may_see_sphere(s.center, s.radius);
+                match scene.clouds.model {
+                    CloudModel::Phong => CloudMesh::build_visible(&scene.clouds, visible),
+                    // Blended: submitted back to front.
+                    CloudModel::Report => {
+                        let eye = Vec3::from(scene.camera.eye);
+                        CloudMesh::build_sorted(&scene.clouds, eye, visible)
+                    }
+                }
             },
         );
         Geometry {
@@ -114,6 +121,8 @@ impl Geometry {
 pub struct Shading {
     pub ocean: OceanFragmentUniforms,
     pub clouds: CloudFragmentUniforms,
+    pub clouds_report: CloudReportUniforms,
+    pub cloud_model: CloudModel,
     pub background: BackgroundUniforms,
 }
 
@@ -122,6 +131,8 @@ impl Shading {
         Shading {
             ocean: OceanFragmentUniforms::new(scene, camera.view),
             clouds: CloudFragmentUniforms::new(scene, camera.view),
+            clouds_report: CloudReportUniforms::new(scene, camera.view),
+            cloud_model: scene.clouds.model,
             background: BackgroundUniforms::new(&scene.background, scene.frame.height),
         }
     }
@@ -141,12 +152,21 @@ impl Shading {
                 blend: pipeline::Blend::Opaque,
                 cull: pipeline::Cull::None,
             },
-            Draw {
-                vertices: clouds,
-                indices: &geometry.clouds,
-                shader: &self.clouds,
-                blend: pipeline::Blend::Opaque,
-                cull: pipeline::Cull::None,
+            match self.cloud_model {
+                CloudModel::Phong => Draw {
+                    vertices: clouds,
+                    indices: &geometry.clouds,
+                    shader: &self.clouds,
+                    blend: pipeline::Blend::Opaque,
+                    cull: pipeline::Cull::None,
+                },
+                CloudModel::Report => Draw {
+                    vertices: clouds,
+                    indices: &geometry.clouds,
+                    shader: &self.clouds_report,
+                    blend: pipeline::Blend::Over,
+                    cull: pipeline::Cull::Back,
+                },
             },
         ]
     }

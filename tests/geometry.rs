@@ -130,3 +130,37 @@ fn grid_batches_match_single_triangles() {
         }
     }
 }
+
+#[test]
+fn blended_clouds_are_sorted_back_to_front() {
+    // Clouds by centre distance, then each cloud's spheres, farthest first; the same spheres
+    // as the layout order.
+    use stormsea::geometry::CloudMesh;
+    let c = Preset::Storm.scene().clouds;
+    let eye = glam::Vec3::new(0.0, 100.0, 600.0);
+    let sorted = CloudMesh::build_sorted(&c, eye, |_| true);
+    let mut clouds = layout(&c);
+    let d = |p: glam::Vec3| p.distance(eye);
+    clouds.sort_by(|a, b| d(b.center).total_cmp(&d(a.center)));
+    let mut at = 0;
+    for cl in &clouds {
+        let mine = &sorted.spheres[at..at + cl.spheres.len()];
+        for w in mine.windows(2) {
+            assert!(d(w[0].center) >= d(w[1].center));
+        }
+        let mut a: Vec<_> = mine
+            .iter()
+            .map(|s| s.center.to_array().map(f32::to_bits))
+            .collect();
+        let mut b: Vec<_> = cl
+            .spheres
+            .iter()
+            .map(|s| s.center.to_array().map(f32::to_bits))
+            .collect();
+        a.sort();
+        b.sort();
+        assert_eq!(a, b, "a cloud's spheres stay together");
+        at += cl.spheres.len();
+    }
+    assert_eq!(at, sorted.spheres.len());
+}

@@ -334,3 +334,61 @@ fn eight_lanes_agree_with_one_lane() {
         }
     }
 }
+
+#[test]
+fn report_cloud_shader_terms_at_hand_computed_points() {
+    use glam::{Mat4, Vec3};
+    use stormsea::shaders::cloud::CloudVaryings;
+    use stormsea::shaders::cloud_report::{
+        cloud_report_fragment, cloud_report_terms, turbulence, CloudReportUniforms,
+    };
+    let u = CloudReportUniforms {
+        inv_view: Mat4::IDENTITY,
+        light_dir: Vec3::Z,
+        noise_scale: 0.01,
+        octaves: 3,
+        // Every turbulence value (in [0, 1]) is above the range: density 1.
+        density: [-2.0, -1.0],
+        core: Vec3::splat(0.05),
+        storm: Vec3::new(0.3, 0.32, 0.36),
+        rim: 0.1,
+        directional: 0.08,
+        alpha: [0.88, 0.98],
+        edge: 0.7,
+    };
+    // One octave is ofNoise itself; more are the normalized weighted sum.
+    let p = Vec3::new(0.3, 1.7, -2.2);
+    assert_eq!(turbulence(p, 1), stormsea::noise::of_noise3(p.x, p.y, p.z));
+    let n3 = |q: Vec3| stormsea::noise::of_noise3(q.x, q.y, q.z);
+    let want = (n3(p) + 0.5 * n3(p * 2.0) + 0.25 * n3(p * 4.0)) / 1.75;
+    assert!((turbulence(p, 3) - want).abs() < 1e-6);
+
+    // Facing the eye, lit head-on: no rim, full edge alpha, directional term 1. Screen x
+    // runs along +x; rows run down the screen, so the row derivative points along -y.
+    let v = CloudVaryings {
+        view_pos: Vec3::new(0.0, 0.0, -10.0),
+        view_normal: Vec3::Z,
+    };
+    let t = cloud_report_terms(&u, &v, Vec3::X, -Vec3::Y);
+    assert_eq!(t.density, 1.0);
+    assert_eq!(t.rim, 0.0);
+    assert_eq!(t.edge, 1.0);
+    assert!((t.directional - 1.0).abs() < 1e-6);
+    let c = cloud_report_fragment(&u, &t);
+    let rgb = u.storm * 1.08;
+    assert!((c.truncate() - rgb).abs().max_element() < 1e-6, "{c:?}");
+    assert!((c.w - 0.98).abs() < 1e-6);
+    // The derivative normal is turned to face the eye whatever the derivatives' order.
+    let t2 = cloud_report_terms(&u, &v, -Vec3::Y, Vec3::X);
+    assert!((t2.directional - 1.0).abs() < 1e-6);
+
+    // At a silhouette (normal across the view): full rim, alpha faded to 0.
+    let v = CloudVaryings {
+        view_pos: Vec3::new(0.0, 0.0, -10.0),
+        view_normal: Vec3::X,
+    };
+    let t = cloud_report_terms(&u, &v, Vec3::X, -Vec3::Y);
+    assert_eq!(t.rim, 1.0);
+    assert_eq!(t.edge, 0.0);
+    assert_eq!(cloud_report_fragment(&u, &t).w, 0.0);
+}

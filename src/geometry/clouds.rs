@@ -120,7 +120,25 @@ impl CloudMesh {
 
     /// The spheres `visible` accepts, in layout order.
     pub fn build_visible(c: &Clouds, visible: impl Fn(&Sphere) -> bool) -> Self {
-        let all: Vec<Sphere> = layout(c).into_iter().flat_map(|c| c.spheres).collect();
+        Self::from_clouds(c, layout(c), visible)
+    }
+
+    /// [`CloudMesh::build_visible`] sorted back to front from `eye`, for blending: clouds by
+    /// the distance of their centres, the spheres of each cloud by theirs, farthest first
+    /// (ties keep layout order, so the order is the same on every run).
+    pub fn build_sorted(c: &Clouds, eye: Vec3, visible: impl Fn(&Sphere) -> bool) -> Self {
+        let mut clouds = layout(c);
+        let far_first =
+            |a: Vec3, b: Vec3| b.distance_squared(eye).total_cmp(&a.distance_squared(eye));
+        clouds.sort_by(|a, b| far_first(a.center, b.center));
+        for cl in &mut clouds {
+            cl.spheres.sort_by(|a, b| far_first(a.center, b.center));
+        }
+        Self::from_clouds(c, clouds, visible)
+    }
+
+    fn from_clouds(c: &Clouds, clouds: Vec<Cloud>, visible: impl Fn(&Sphere) -> bool) -> Self {
+        let all: Vec<Sphere> = clouds.into_iter().flat_map(|c| c.spheres).collect();
         let total = all.len();
         let spheres: Vec<Sphere> = all.into_iter().filter(|s| visible(s)).collect();
         CloudMesh {

@@ -2,13 +2,20 @@
 //!
 //! Each sample a blended triangle covers is depth-tested (`less`) against the opaque depth the
 //! visibility buffer kept; blended draws write no depth, so every one of their fragments in
-//! front of the opaque scene blends: `dst = src.rgb * a + dst * (1 - a)` per sample, in the
-//! 8-bit colour buffer (rounded after each blend, as a GPU's RGBA8 target). The shader runs
-//! once per pixel per triangle, as in the opaque pass.
+//! front of the opaque scene blends, `dst = src.rgb * a + dst * (1 - a)`, in submission order.
+//! The shader runs once per pixel per triangle, as in the opaque pass.
 //!
-//! Blending does not commute, so per sample the order must be submission order. Triangles are
-//! binned into bands of rows (one list per band, in submission order); bands run in parallel,
-//! each taking its list in order, so the result is the same for any thread count.
+//! The blends are evaluated front to back (reverse submission order), which is the same sum:
+//! `dst = sum_i src_i a_i T_i + T dst_opaque` with `T_i` the product of `1 - a_j` over the
+//! fragments submitted after `i`. Per sample the colour and the transmittance `T` stay in
+//! `f32` and are rounded to 8 bits once, at the end (a GPU's RGBA8 target rounds after every
+//! blend, so results may differ from it by a level). Once `T` falls below 1/1024, what lies
+//! further back can change the sample by under a quarter of a level, so those fragments are
+//! not shaded at all: with nearly opaque layers only the first few of a pile cost anything.
+//!
+//! Triangles are binned into bands of rows (one list per band, in submission order); bands run
+//! in parallel, each taking its list in reverse, so the result is the same for any thread
+//! count.
 
 use super::clip::{classify, Clipped};
 use super::draw::{padded, triangle_ref, Blend, ClippedTri, Cull, PrimRef, Prims};
@@ -107,7 +114,11 @@ fn bin_bands(prims: &mut Prims<'_>, vis: &VisBuffer, c: &mut Counters) -> Vec<Ve
     bands
 }
 
-/// One band: its triangles in order, each sample depth-tested against the opaque depth.
+/// Transmittance below which further-back fragments are skipped.
+const OPAQUE_ENOUGH: f32 = 1.0 / 1024.0;
+
+/// One band: its triangles front to back (reverse submission), each sample depth-tested
+/// against the opaque depth.
 fn blend_band(
     prims: &Prims<'_>,
     vis: &VisBuffer,
@@ -120,7 +131,9 @@ fn blend_band(
     let n = vis.samples();
     let width = vis.width as usize;
     let y1 = (y0 + BAND).min(vis.height) as i32 - 1;
-    for &r in list {
+    // Per sample of the band: accumulated colour and transmittance.
+    let mut acc = vec![(glam::Vec3::ZERO, 1.0f32); colors.len()];
+    for &r in list.iter().rev() {
         let (_, pos, _) = prims.fetch(r);
         let s = Setup::with_samples(pos, vis.width, vis.height, &vis.pattern)
             .expect("a binned primitive sets up");
@@ -144,11 +157,14 @@ fn blend_band(
             for px in lo..=hi {
                 let x = s.min_x + px as i32;
                 let pixel = py as usize * width + x as usize;
-                let local = (py as usize - y0 as usize) * width + x as usize;
-                // Samples covered and in front of the opaque scene.
+                let local = ((py as u32 - y0) as usize * width + x as usize) * n;
+                // Samples covered, in front of the opaque scene, and still showing through.
                 let mut mask = 0u32;
                 let mut depth = 1.0;
                 for (j, d) in delta.iter().enumerate() {
+                    if acc[local + j].1 < OPAQUE_ENOUGH {
+                        continue; // hidden behind nearer layers already
+                    }
                     let es = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
                     if s.inside(es) {
                         c.fragments += 1;
@@ -164,11 +180,9 @@ fn blend_band(
                     let a = rgba.w.clamp(0.0, 1.0);
                     let src = rgba.truncate().clamp(glam::Vec3::ZERO, glam::Vec3::ONE) * a;
                     for j in (0..n).filter(|j| mask & (1 << j) != 0) {
-                        let dst = &mut colors[local * n + j];
-                        for k in 0..3 {
-                            *dst.get_mut(k).unwrap() =
-                                to_unorm8(src[k] + dst[k] as f32 / 255.0 * (1.0 - a));
-                        }
+                        let (col, t) = &mut acc[local + j];
+                        *col += src * *t;
+                        *t *= 1.0 - a;
                         c.blended_samples += 1;
                     }
                 }
@@ -179,6 +193,13 @@ fn blend_band(
             row[0] += edges[0].step_y;
             row[1] += edges[1].step_y;
             row[2] += edges[2].step_y;
+        }
+    }
+    for (dst, (col, t)) in colors.iter_mut().zip(&acc) {
+        if *t < 1.0 {
+            for k in 0..3 {
+                dst[k] = to_unorm8(col[k] + dst[k] as f32 / 255.0 * t);
+            }
         }
     }
     c.shader_invocations = sh.invocations;

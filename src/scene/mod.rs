@@ -225,6 +225,42 @@ pub struct Clouds {
     pub specular: f32,
     pub shininess: f32,
     pub light_space: LightSpace,
+    /// Which cloud shader: the shipped Phong one (opaque) or the report's (section C.5,
+    /// blended back to front, back faces culled).
+    pub model: CloudModel,
+    /// Parameters of the report's shader.
+    pub report: CloudReport,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CloudModel {
+    Phong,
+    Report,
+}
+
+/// The report's cloud shader (SCENE.md, section C.5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CloudReport {
+    /// World-space frequency of the turbulence fbm.
+    pub noise_scale: f32,
+    /// fbm octaves.
+    pub octaves: u32,
+    /// smoothstep edges turning turbulence into density.
+    pub density: [f32; 2],
+    /// Colour of the dense core shadow and of the thin storm grey.
+    pub core_color: [f32; 3],
+    pub storm_color: [f32; 3],
+    /// Rim highlight strength, `(1 - N.V)^3`.
+    pub rim: f32,
+    /// Directional light term strength, `max(N.L, 0)` with N from dFdx/dFdy of position.
+    pub directional: f32,
+    /// Alpha from thin to dense.
+    pub alpha: [f32; 2],
+    /// Silhouette softness: alpha fades as `smoothstep(0, edge, N.V)`, so outlines do not
+    /// show the spheres' polygons.
+    pub edge: f32,
 }
 
 impl Scene {

@@ -193,6 +193,16 @@ impl Scene {
         float_in("clouds.ambient", cl.ambient, 0.0, 10.0)?;
         float_in("clouds.specular", cl.specular, 0.0, 100.0)?;
         float_in("clouds.shininess", cl.shininess, 0.0, 10000.0)?;
+        let r = &cl.report;
+        float_in("clouds.report.noise_scale", r.noise_scale, 0.0, 100.0)?;
+        int_in("clouds.report.octaves", r.octaves as u64, 1, 8)?;
+        range_in("clouds.report.density", r.density, -2.0, 2.0)?;
+        floats_in("clouds.report.core_color", &r.core_color, 0.0, 1.0)?;
+        floats_in("clouds.report.storm_color", &r.storm_color, 0.0, 1.0)?;
+        float_in("clouds.report.rim", r.rim, 0.0, 10.0)?;
+        float_in("clouds.report.directional", r.directional, 0.0, 10.0)?;
+        range_in("clouds.report.alpha", r.alpha, 0.0, 1.0)?;
+        float_in("clouds.report.edge", r.edge, 0.0, 1.0)?;
         let spheres = cl.count as u64 * (cl.spheres[1] as u64 + 1);
         let tris = spheres * 2 * cl.segments as u64 * (cl.rings as u64 - 1);
         if tris > 200_000_000 {

@@ -1,0 +1,137 @@
+//! The report's cloud shader (`cloud.frag`, section C.5 of the report; SCENE.md "Report
+//! variant"): coarse 3D fbm of the fragment position gives turbulence, smoothstep turns it
+//! into density, the colour runs from a very dark core shadow to medium storm grey, with a
+//! subtle rim highlight and a very small directional light term; alpha 0.88 to 0.98, edges
+//! smoothed. Used with `cloud_light.vert` ([`super::cloud::cloud_vertex`]) and blended.
+//!
+//! ```text
+//! p = world(pos) * noise_scale
+//! turbulence = sum_i ofNoise(p * 2^i) * 0.5^i / sum_i 0.5^i
+//! density = smoothstep(d0, d1, turbulence)
+//! N = normalize(cross(dFdx(pos), dFdy(pos)))  (facing the eye)
+//! rgb = mix(core, storm, density) * (1 + directional * max(N.L, 0))
+//!       + storm * rim * (1 - max(Ni.V, 0))^3     (Ni: the interpolated normal)
+//! a = mix(a0, a1, density) * smoothstep(0, edge, max(Ni.V, 0))
+//! ```
+//!
+//! The derivative normal only feeds the small directional term, so the spheres' facets it
+//! carries stay faint; the rim and the silhouette fade use the smooth interpolated normal.
+
+use super::cloud::CloudVaryings;
+use super::{mix3, smoothstep};
+use crate::noise::of_noise3;
+use crate::pipeline::{Fragment, FragmentShader};
+use crate::scene::Scene;
+use glam::{Mat4, Vec3, Vec4};
+
+/// Uniforms of the report's cloud.frag.
+#[derive(Clone, Debug)]
+pub struct CloudReportUniforms {
+    /// View to world, for the turbulence's world position.
+    pub inv_view: Mat4,
+    /// Unit direction to the light, view space.
+    pub light_dir: Vec3,
+    pub noise_scale: f32,
+    pub octaves: u32,
+    pub density: [f32; 2],
+    pub core: Vec3,
+    pub storm: Vec3,
+    pub rim: f32,
+    pub directional: f32,
+    pub alpha: [f32; 2],
+    pub edge: f32,
+}
+
+impl CloudReportUniforms {
+    pub fn new(scene: &Scene, view: Mat4) -> Self {
+        let r = &scene.clouds.report;
+        let light = view.transform_point3(Vec3::from(scene.light.position));
+        CloudReportUniforms {
+            inv_view: view.inverse(),
+            light_dir: light.normalize_or_zero(),
+            noise_scale: r.noise_scale,
+            octaves: r.octaves,
+            density: r.density,
+            core: Vec3::from(r.core_color),
+            storm: Vec3::from(r.storm_color),
+            rim: r.rim,
+            directional: r.directional,
+            alpha: r.alpha,
+            edge: r.edge,
+        }
+    }
+}
+
+/// Turbulence in `[0, 1]`: normalized fbm of `ofNoise(x, y, z)`, octaves doubling in
+/// frequency and halving in weight.
+pub fn turbulence(p: Vec3, octaves: u32) -> f32 {
+    let (mut sum, mut norm, mut amp, mut q) = (0.0, 0.0, 1.0, p);
+    for _ in 0..octaves {
+        sum += amp * of_noise3(q.x, q.y, q.z);
+        norm += amp;
+        amp *= 0.5;
+        q *= 2.0;
+    }
+    sum / norm
+}
+
+/// The shader's terms at one fragment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CloudReportTerms {
+    pub turbulence: f32,
+    pub density: f32,
+    /// `max(N.L, 0)` with the derivative normal.
+    pub directional: f32,
+    /// `(1 - max(Ni.V, 0))^3`.
+    pub rim: f32,
+    /// `smoothstep(0, edge, max(Ni.V, 0))`.
+    pub edge: f32,
+}
+
+/// The terms from the varyings and the screen-space derivatives of the view position.
+pub fn cloud_report_terms(
+    u: &CloudReportUniforms,
+    v: &CloudVaryings,
+    ddx_pos: Vec3,
+    ddy_pos: Vec3,
+) -> CloudReportTerms {
+    let world = u.inv_view.transform_point3(v.view_pos);
+    let turb = turbulence(world * u.noise_scale, u.octaves);
+    let density = smoothstep(u.density[0], u.density[1], turb);
+    let to_eye = (-v.view_pos).normalize_or_zero();
+    // GLSL's dFdy runs up the window; ours runs down the rows: cross(dFdx, -ddy).
+    let mut n = ddx_pos.cross(-ddy_pos).normalize_or_zero();
+    if n.dot(to_eye) < 0.0 {
+        n = -n;
+    }
+    let ni = v.view_normal.normalize_or_zero();
+    let facing = ni.dot(to_eye).max(0.0);
+    CloudReportTerms {
+        turbulence: turb,
+        density,
+        directional: n.dot(u.light_dir).max(0.0),
+        rim: (1.0 - facing).powi(3),
+        edge: smoothstep(0.0, u.edge, facing),
+    }
+}
+
+/// cloud.frag `main`: colour and alpha.
+pub fn cloud_report_fragment(u: &CloudReportUniforms, t: &CloudReportTerms) -> Vec4 {
+    let base = mix3(u.core, u.storm, t.density);
+    let rgb = base * (1.0 + u.directional * t.directional) + u.storm * (u.rim * t.rim);
+    let a = (u.alpha[0] + (u.alpha[1] - u.alpha[0]) * t.density) * t.edge;
+    rgb.extend(a)
+}
+
+impl FragmentShader for CloudReportUniforms {
+    fn shade(&self, f: &Fragment) -> Vec3 {
+        self.shade_rgba(f).truncate()
+    }
+
+    fn shade_rgba(&self, f: &Fragment) -> Vec4 {
+        let v = CloudVaryings::read(f.var);
+        let d = |a: &[f32]| Vec3::new(a[0], a[1], a[2]);
+        let t = cloud_report_terms(self, &v, d(f.ddx), d(f.ddy));
+        cloud_report_fragment(self, &t)
+    }
+}
