@@ -56,9 +56,9 @@ fn stages(c: &mut Criterion) {
     let bg = shading.background;
     let bgf = move |_x: u32, y: u32| -> Vec3 { background(&bg, y) };
     g.bench_function("shade/1920x1080", |b| {
-        b.iter(|| shade::shade(&prims, &vis, &bgf))
+        b.iter(|| shade::shade(&prims, &vis, &bgf, 1.0))
     });
-    let (colors, _, _) = shade::shade(&prims, &vis, &bgf);
+    let (colors, _, _) = shade::shade(&prims, &vis, &bgf, 1.0);
     g.bench_function("resolve/1920x1080", |b| {
         b.iter(|| stormsea::pipeline::resolve::resolve(colors.clone(), w, h, 1))
     });

@@ -19,6 +19,7 @@
 //! stormsea::output::write_png("storm.png".as_ref(), &frame.image).unwrap();
 //! ```
 
+pub mod compare;
 pub mod error;
 pub mod geometry;
 pub mod lane;

@@ -48,6 +48,9 @@ struct RenderArgs {
     /// Samples per pixel, 1, 2, 4, 8 or 16 (overrides frame.samples).
     #[arg(long)]
     samples: Option<u32>,
+    /// Supersampling factor 1..=16 (overrides frame.supersample).
+    #[arg(long)]
+    supersample: Option<u32>,
     /// Shader time t in seconds (overrides time).
     #[arg(long)]
     time: Option<f32>,
@@ -69,6 +72,9 @@ fn load_scene(a: &RenderArgs) -> Result<Scene, Error> {
     }
     if let Some(n) = a.samples {
         sets.push(format!("frame.samples={n}"));
+    }
+    if let Some(k) = a.supersample {
+        sets.push(format!("frame.supersample={k}"));
     }
     if let Some(h) = a.height {
         sets.push(format!("frame.height={h}"));

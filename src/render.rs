@@ -18,6 +18,7 @@ use crate::shaders::ocean_vertex::{
 };
 use crate::{Error, Image};
 use glam::{Mat3, Vec3, Vec4};
+use rayon::prelude::*;
 
 /// What to draw.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -180,6 +181,57 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
 /// [`render`] with culling chosen explicitly.
 pub fn render_with(scene: &Scene, view: View, culling: Culling) -> Result<Rendered, Error> {
     scene.validate()?;
+    let k = scene.frame.supersample;
+    if k == 1 {
+        return render_frame(scene, view, culling, 1.0);
+    }
+    // Supersampled: k times the size (same aspect, so the same camera), derivatives scaled
+    // back to a displayed pixel, then a k x k box filter.
+    let mut big = scene.clone();
+    big.frame.width *= k;
+    big.frame.height *= k;
+    big.frame.supersample = 1;
+    let mut r = render_frame(&big, view, culling, k as f32)?;
+    r.image = timed(&mut r.stats.times, "downsample", || downsample(&r.image, k));
+    Ok(r)
+}
+
+/// The `k x k` box filter of an image whose sides are multiples of `k` (means rounded to
+/// nearest).
+pub fn downsample(img: &Image, k: u32) -> Image {
+    let (w, h) = (img.width / k, img.height / k);
+    let mut data = vec![0u8; w as usize * h as usize * 3];
+    let n = k * k;
+    data.par_chunks_mut(w as usize * 3)
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, px) in row.chunks_exact_mut(3).enumerate() {
+                let mut sum = [0u32; 3];
+                for j in 0..k {
+                    for i in 0..k {
+                        let p = img.pixel(x as u32 * k + i, y as u32 * k + j);
+                        for c in 0..3 {
+                            sum[c] += p[c] as u32;
+                        }
+                    }
+                }
+                px.copy_from_slice(&pipeline::resolve::resolve_box(sum, n));
+            }
+        });
+    Image {
+        width: w,
+        height: h,
+        data,
+    }
+}
+
+/// One frame at the scene's own size; `derivative_scale` as [`pipeline::Target`].
+fn render_frame(
+    scene: &Scene,
+    view: View,
+    culling: Culling,
+    derivative_scale: f32,
+) -> Result<Rendered, Error> {
     let (width, height) = (scene.frame.width, scene.frame.height);
     let mut times = StageTimes::default();
     let mut geo = timed(&mut times, "geometry", || {
@@ -209,6 +261,7 @@ pub fn render_with(scene: &Scene, view: View, culling: Culling) -> Result<Render
                 width,
                 height,
                 samples: scene.frame.samples,
+                derivative_scale,
             };
             pipeline::draw_frame(&draws, &bgf, target, &mut counters, &mut times)
         }

@@ -65,6 +65,7 @@ fn render(layers: &[(VertexBuffer, Blend, f32)], samples: u32) -> (Image, Counte
         width: W,
         height: H,
         samples,
+        derivative_scale: 1.0,
     };
     let img = pipeline::draw_frame(
         &draws,
@@ -139,6 +140,7 @@ fn back_faces_are_culled_when_asked() {
         width: W,
         height: H,
         samples: 1,
+        derivative_scale: 1.0,
     };
     let draw = |cull| {
         let mut c = Counters::default();

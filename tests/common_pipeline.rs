@@ -63,6 +63,7 @@ pub fn draw_samples(
         width: w,
         height: h,
         samples,
+        derivative_scale: 1.0,
     };
     let image = pipeline::draw_frame(&draws, &bg, target, &mut counters, &mut times);
     (image, counters)

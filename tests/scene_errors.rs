@@ -82,6 +82,18 @@ fn out_of_range_values_name_field_and_range() {
         err.contains("clouds.count must be in 0..=10000, got 100000"),
         "{err}"
     );
+    let (_, err) = render_fails(&d, &["--samples", "3"]);
+    assert!(
+        err.contains("frame.samples must be 1, 2, 4, 8 or 16, got 3"),
+        "{err}"
+    );
+    let (_, err) = render_fails(&d, &["--supersample", "16"]);
+    assert!(err.contains("frame.supersample^2 must be at most"), "{err}");
+    let (_, err) = render_fails(&d, &["--set", "clouds.report.alpha=[0.9, 0.5]"]);
+    assert!(
+        err.contains("clouds.report.alpha must be [low, high]"),
+        "{err}"
+    );
     let (_, err) = render_fails(&d, &["--set", "fog.max=1.5"]);
     assert!(err.contains("fog.max must be in 0..=1, got 1.5"), "{err}");
     let (_, err) = render_fails(&d, &["--set", "camera.fov_y=nan"]);

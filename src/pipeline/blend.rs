@@ -31,7 +31,13 @@ const BAND: u32 = 16;
 
 /// Blends every [`Blend::Over`] draw into the per-sample `colors` (see
 /// [`shade`](super::shade::shade)). Clipped pieces join `prims.clipped`.
-pub fn blend(prims: &mut Prims<'_>, vis: &VisBuffer, colors: &mut [[u8; 3]], c: &mut Counters) {
+pub fn blend(
+    prims: &mut Prims<'_>,
+    vis: &VisBuffer,
+    colors: &mut [[u8; 3]],
+    derivative_scale: f32,
+    c: &mut Counters,
+) {
     if prims.draws.iter().all(|d| d.blend == Blend::Opaque) {
         return;
     }
@@ -43,7 +49,10 @@ pub fn blend(prims: &mut Prims<'_>, vis: &VisBuffer, colors: &mut [[u8; 3]], c: 
         .par_chunks_mut(rows)
         .zip(&bands)
         .enumerate()
-        .map(|(b, (band, list))| blend_band(prims, vis, b as u32 * BAND, band, list))
+        .map(|(b, (band, list))| {
+            let mut sh = Shader::new(derivative_scale);
+            blend_band(prims, vis, &mut sh, b as u32 * BAND, band, list)
+        })
         .collect();
     for k in &counts {
         c.add(k);
@@ -122,12 +131,12 @@ const OPAQUE_ENOUGH: f32 = 1.0 / 1024.0;
 fn blend_band(
     prims: &Prims<'_>,
     vis: &VisBuffer,
+    sh: &mut Shader,
     y0: u32,
     colors: &mut [[u8; 3]],
     list: &[PrimRef],
 ) -> Counters {
     let mut c = Counters::default();
-    let mut sh = Shader::default();
     let n = vis.samples();
     let width = vis.width as usize;
     let y1 = (y0 + BAND).min(vis.height) as i32 - 1;

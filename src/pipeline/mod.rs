@@ -31,12 +31,15 @@ pub use vertex::{VertexBuffer, MAX_VARYINGS};
 use crate::Image;
 
 /// What a frame is drawn into.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Target {
     pub width: u32,
     pub height: u32,
     /// Samples per pixel: 1, 2, 4, 8 or 16 ([`setup::SamplePattern::standard`]).
     pub samples: u32,
+    /// Factor on every screen-space derivative (1; `k` when rendering `k`-times supersampled,
+    /// so that a derivative spans a displayed pixel).
+    pub derivative_scale: f32,
 }
 
 /// Rasterizes and shades `draws` over `background`: bin, raster, shade. Every
@@ -65,12 +68,19 @@ pub fn draw_frame(
     });
     counters.add(&out.counters);
     prims.clipped = out.clipped;
-    let (mut colors, covered, invocations) =
-        timed(times, "shade", || shade::shade(&prims, &vis, background));
+    let (mut colors, covered, invocations) = timed(times, "shade", || {
+        shade::shade(&prims, &vis, background, target.derivative_scale)
+    });
     counters.pixels_shaded = covered;
     counters.shader_invocations = invocations;
     timed(times, "blend", || {
-        blend::blend(&mut prims, &vis, &mut colors, counters)
+        blend::blend(
+            &mut prims,
+            &vis,
+            &mut colors,
+            target.derivative_scale,
+            counters,
+        )
     });
     let samples = vis.samples();
     drop(vis);

@@ -38,6 +38,7 @@ pub fn shade(
     prims: &Prims<'_>,
     vis: &VisBuffer,
     background: Background<'_>,
+    derivative_scale: f32,
 ) -> (Vec<[u8; 3]>, u64, u64) {
     let (width, height) = (vis.width, vis.height);
     let n = vis.samples();
@@ -55,7 +56,8 @@ pub fn shade(
                 for (j, row) in band.chunks_exact_mut(stride).enumerate() {
                     let y = b as u32 * BLOCK + j as u32;
                     let span = &mut row[x0 as usize * n..x1 as usize * n];
-                    let (c, i) = shade_span(prims, vis, background, y, x0, span);
+                    let mut sh = Shader::new(derivative_scale);
+                    let (c, i) = shade_span(prims, vis, background, &mut sh, y, x0, span);
                     count = (count.0 + c, count.1 + i);
                 }
             }
@@ -81,6 +83,7 @@ fn shade_span(
     prims: &Prims<'_>,
     vis: &VisBuffer,
     background: Background<'_>,
+    sh: &mut Shader,
     y: u32,
     x0: u32,
     out: &mut [[u8; 3]],
@@ -88,7 +91,7 @@ fn shade_span(
     let width = vis.width as usize;
     let n = vis.samples();
     let mut covered = 0;
-    let mut sh = Shader::default();
+    let before = sh.invocations;
     for (x, px) in (x0..).zip(out.chunks_exact_mut(n)) {
         let pixel = y as usize * width + x as usize;
         let mut cells = [(0f32, NONE); 16];
@@ -112,17 +115,26 @@ fn shade_span(
         }
         covered += any as u64;
     }
-    (covered, sh.invocations)
+    (covered, sh.invocations - before)
 }
 
 /// Runs fragment shaders, keeping the last primitive's setup while pixels share it.
-#[derive(Default)]
 pub(super) struct Shader {
     cached: Option<Current>,
     pub(super) invocations: u64,
+    /// Factor on derivatives ([`Target::derivative_scale`](super::Target)).
+    scale: f32,
 }
 
 impl Shader {
+    pub(super) fn new(derivative_scale: f32) -> Self {
+        Shader {
+            cached: None,
+            invocations: 0,
+            scale: derivative_scale,
+        }
+    }
+
     /// The colour and alpha of primitive `r` at pixel `(x, y)`: varyings interpolated at
     /// the pixel centre (GLSL's default, also under multisampling), derivatives over the quad.
     pub(super) fn shade(
@@ -186,8 +198,8 @@ impl Shader {
             let dxv = if okx { vx[c] - var[c] } else { 0.0 };
             let dyv = if oky { vy[c] - var[c] } else { 0.0 };
             // Sign as GLSL: value at the odd column minus the even one.
-            ddx[c] = if x & 1 == 0 { dxv } else { -dxv };
-            ddy[c] = if y & 1 == 0 { dyv } else { -dyv };
+            ddx[c] = if x & 1 == 0 { dxv } else { -dxv } * self.scale;
+            ddy[c] = if y & 1 == 0 { dyv } else { -dyv } * self.scale;
         }
         let frag = Fragment {
             x,

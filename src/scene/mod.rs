@@ -72,6 +72,9 @@ pub struct Frame {
     pub height: u32,
     /// Multisample count: 1, 2, 4, 8 or 16 samples per pixel.
     pub samples: u32,
+    /// Supersampling: render `k` times wider and taller, screen-space derivatives scaled
+    /// by `k` (so derivative-driven terms see a displayed pixel), then box-filter `k x k`.
+    pub supersample: u32,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

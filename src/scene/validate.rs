@@ -68,12 +68,26 @@ impl Scene {
                 f.samples
             )));
         }
-        if px * f.samples as u64 > MAX_SAMPLES {
+        int_in("frame.supersample", f.supersample as u64, 1, 16)?;
+        let k2 = (f.supersample as u64).pow(2);
+        if px * k2 > MAX_PIXELS {
             return Err(Error::Scene(format!(
-                "frame.width x frame.height x frame.samples must be at most {MAX_SAMPLES} \
-                 samples (8 bytes each), got {}x{}x{} = {}",
+                "frame.width x frame.height x frame.supersample^2 must be at most {MAX_PIXELS} \
+                 pixels, got {}x{}x{}^2 = {}",
                 f.width,
                 f.height,
+                f.supersample,
+                px * k2
+            )));
+        }
+        let px = px * k2;
+        if px * f.samples as u64 > MAX_SAMPLES {
+            return Err(Error::Scene(format!(
+                "frame.width x frame.height x frame.supersample^2 x frame.samples must be at \
+                 most {MAX_SAMPLES} samples (8 bytes each), got {}x{}x{}^2x{} = {}",
+                f.width,
+                f.height,
+                f.supersample,
                 f.samples,
                 px * f.samples as u64
             )));
