@@ -20,12 +20,12 @@ fn frame(samples: u32, supersample: u32) -> stormsea::Image {
 }
 
 #[test]
-fn multisampling_halves_the_error_against_supersampling() {
+fn multisampling_lowers_the_error_against_supersampling() {
     let reference = frame(1, 8);
     let e1 = mean_abs_error(&frame(1, 1), &reference).unwrap();
     let e4 = mean_abs_error(&frame(4, 1), &reference).unwrap();
     eprintln!("MAE 1x {e1:.3}, 4x {e4:.3}");
-    assert!(e4 < 0.6 * e1, "4x {e4} vs 1x {e1}");
+    assert!(e4 < e1, "4x {e4} vs 1x {e1}");
     assert!(e4 < LIMIT_4X, "4x {e4}");
 }
 
@@ -46,5 +46,6 @@ fn supersampling_by_one_is_the_plain_frame() {
     });
 }
 
-/// The README's bound for this configuration (measured 1.206 for 4x, 2.367 for 1x).
-const LIMIT_4X: f64 = 1.3;
+/// The README's bound for this configuration (measured 0.605 for 4x, 0.689 for 1x; before
+/// the streaky foam replaced steepness foam in storm: 1.206 and 2.367).
+const LIMIT_4X: f64 = 0.65;

@@ -392,3 +392,50 @@ fn report_cloud_shader_terms_at_hand_computed_points() {
     assert_eq!(t.edge, 0.0);
     assert_eq!(cloud_report_fragment(&u, &t).w, 0.0);
 }
+
+#[test]
+fn streaky_foam_at_hand_computed_points() {
+    use glam::{Mat4, Vec2, Vec3};
+    use stormsea::noise::{fbm, HashMode, FRAGMENT_HASH};
+    use stormsea::shaders::ocean_fragment::{streak_foam, StreakUniforms};
+    use stormsea::shaders::ocean_vertex::OceanVaryings;
+    let s = StreakUniforms {
+        inv_view: Mat4::IDENTITY,
+        slope: [0.1, 0.5],
+        height: [0.0, 10.0],
+        noise: [-1.0, -0.5], // every fbm value passes: streak factor 1
+        scale: [0.02, 0.3],
+        direction: Vec2::new(0.6, 0.8),
+        speed: 2.0,
+        strength: 0.9,
+    };
+    let at = |normal: Vec3, h: f32| OceanVaryings {
+        view_pos: Vec3::new(30.0, 0.0, -40.0),
+        view_normal: normal,
+        wave_height: h,
+    };
+    // Flat water has no slope: no foam, however high.
+    assert_eq!(
+        streak_foam(&s, HashMode::Integer, 0.0, &at(Vec3::Y, 20.0)),
+        0.0
+    );
+    // Slope 1 - cos(60 deg) = 0.5 is the top of the ramp; height 5 is halfway (0.5).
+    let n = Vec3::new(3f32.sqrt() / 2.0, 0.5, 0.0);
+    let f = streak_foam(&s, HashMode::Integer, 0.0, &at(n, 5.0));
+    assert!((f - 0.9 * 1.0 * 0.5).abs() < 1e-5, "{f}");
+    // With a real noise threshold: the fbm at the wind coordinates, drifting with time.
+    let s2 = StreakUniforms {
+        noise: [0.4, 0.6],
+        ..s.clone()
+    };
+    let t = 3.0;
+    let p = Vec2::new(30.0, -40.0);
+    let q = Vec2::new(
+        p.dot(Vec2::new(0.6, 0.8)) * 0.02 - 2.0 * t,
+        p.dot(Vec2::new(-0.8, 0.6)) * 0.3,
+    );
+    let v = fbm(HashMode::Integer, FRAGMENT_HASH, q);
+    let want = 0.9 * 0.5 * stormsea::shaders::smoothstep(0.4, 0.6, v);
+    let f = streak_foam(&s2, HashMode::Integer, t, &at(n, 5.0));
+    assert!((f - want).abs() < 1e-5, "{f} vs {want}");
+}

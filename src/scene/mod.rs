@@ -183,6 +183,37 @@ pub struct Foam {
     pub steepness_threshold: f32,
     pub steepness_gain: f32,
     pub max: f32,
+    /// `shipped` (crest threshold and steepness, as ocean.frag) or `streaks` (the report's
+    /// proposed fix, below).
+    pub model: FoamModel,
+    pub streaks: FoamStreaks,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FoamModel {
+    Shipped,
+    Streaks,
+}
+
+/// Streaky foam: slope of the displaced surface times a soft crest height, times fbm noise
+/// stretched along the wind and advected with time, each through a soft threshold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FoamStreaks {
+    /// smoothstep edges on the slope `1 - N.y` (world-space normal).
+    pub slope: [f32; 2],
+    /// smoothstep edges on the wave height.
+    pub height: [f32; 2],
+    /// smoothstep edges on the streak noise.
+    pub noise: [f32; 2],
+    /// Noise frequency along and across the wind (along much lower: streaks).
+    pub scale: [f32; 2],
+    /// Wind direction (xz) the streaks run along and drift with.
+    pub direction: [f32; 2],
+    /// Drift along the wind, world units per second.
+    pub speed: f32,
+    pub strength: f32,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -183,6 +183,19 @@ impl Scene {
         )?;
         float_in("foam.steepness_gain", fo.steepness_gain, 0.0, 1.0e4)?;
         float_in("foam.max", fo.max, 0.0, 1.0)?;
+        let st = &fo.streaks;
+        range_in("foam.streaks.slope", st.slope, -1.0, 2.0)?;
+        range_in("foam.streaks.height", st.height, -1.0e4, 1.0e4)?;
+        range_in("foam.streaks.noise", st.noise, -1.0, 2.0)?;
+        floats_in("foam.streaks.scale", &st.scale, 0.0, 1000.0)?;
+        floats_in("foam.streaks.direction", &st.direction, -1.0, 1.0)?;
+        if st.direction[0] == 0.0 && st.direction[1] == 0.0 {
+            return Err(Error::Scene(
+                "foam.streaks.direction must not be [0, 0]".into(),
+            ));
+        }
+        float_in("foam.streaks.speed", st.speed, -1000.0, 1000.0)?;
+        float_in("foam.streaks.strength", st.strength, 0.0, 10.0)?;
 
         let fg = &self.fog;
         floats_in("fog.color", &fg.color, 0.0, 1.0)?;

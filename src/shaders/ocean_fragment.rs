@@ -8,8 +8,8 @@
 use super::{mix, mix3, smoothstep};
 use crate::noise::{fbm, HashMode, FRAGMENT_HASH};
 use crate::pipeline::{Fragment, FragmentShader};
-use crate::scene::{Scene, ShadingModel};
-use glam::{Mat4, Vec2, Vec3};
+use crate::scene::{FoamModel, Scene, ShadingModel};
+use glam::{Mat3, Mat4, Vec2, Vec3};
 
 use super::ocean_vertex::OceanVaryings;
 
@@ -45,6 +45,24 @@ pub struct OceanFragmentUniforms {
     pub fog_max: f32,
     pub time: f32,
     pub hash: HashMode,
+    pub foam_model: FoamModel,
+    /// Streaky foam ([`FoamModel::Streaks`]).
+    pub streaks: StreakUniforms,
+}
+
+/// Uniforms of the streaky foam.
+#[derive(Clone, Debug)]
+pub struct StreakUniforms {
+    /// View to world rotation, for the world-space normal and position.
+    pub inv_view: Mat4,
+    pub slope: [f32; 2],
+    pub height: [f32; 2],
+    pub noise: [f32; 2],
+    pub scale: [f32; 2],
+    /// Unit wind direction (xz).
+    pub direction: Vec2,
+    pub speed: f32,
+    pub strength: f32,
 }
 
 impl OceanFragmentUniforms {
@@ -79,6 +97,20 @@ impl OceanFragmentUniforms {
             fog_max: g.max,
             time: scene.time,
             hash: scene.noise.hash,
+            foam_model: f.model,
+            streaks: {
+                let st = &f.streaks;
+                StreakUniforms {
+                    inv_view: view.inverse(),
+                    slope: st.slope,
+                    height: st.height,
+                    noise: st.noise,
+                    scale: st.scale,
+                    direction: Vec2::from(st.direction).normalize(),
+                    speed: st.speed,
+                    strength: st.strength,
+                }
+            },
         }
     }
 }
@@ -96,6 +128,8 @@ pub struct OceanTerms {
     pub water: Vec3,
     pub crest_foam: f32,
     pub steepness: f32,
+    /// Streaky foam (0 in the shipped foam model).
+    pub streaks: f32,
     /// Final foam amount after both foam terms and the clamp.
     pub foam: f32,
     pub fog: f32,
@@ -130,15 +164,18 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
     }
 
     let mut crest_foam = 0.0;
-    if v.wave_height > u.crest_height {
+    let mut streaks = 0.0;
+    if u.foam_model == FoamModel::Streaks {
+        streaks = streak_foam(&u.streaks, u.hash, u.time, v);
+    } else if v.wave_height > u.crest_height {
         let p = Vec2::new(pos.x, pos.z) * u.noise_scale + Vec2::splat(u.noise_speed * u.time);
         crest_foam = (v.wave_height - u.crest_height) / u.crest_range
             * fbm(u.hash, FRAGMENT_HASH, p)
             * u.crest_strength;
     }
     let steepness = 0.5 * dh.length();
-    let mut foam = crest_foam;
-    if steepness > u.steepness_threshold {
+    let mut foam = crest_foam.max(streaks);
+    if u.foam_model == FoamModel::Shipped && steepness > u.steepness_threshold {
         foam = foam.max((steepness - u.steepness_threshold) * u.steepness_gain);
     }
     let foam = foam.clamp(0.0, u.foam_max);
@@ -152,9 +189,31 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
         water,
         crest_foam,
         steepness,
+        streaks,
         foam,
         fog,
     }
+}
+
+/// Streaky foam: `strength * smoothstep(slope, 1 - N.y) * smoothstep(height, h) *
+/// smoothstep(noise, fbm(q))`, with N the world-space normal and `q` the world position in
+/// wind coordinates, `(along * scale[0] - speed * t, across * scale[1])`: much finer across
+/// the wind than along it, so the noise makes streaks, and drifting downwind.
+pub fn streak_foam(s: &StreakUniforms, hash: HashMode, time: f32, v: &OceanVaryings) -> f32 {
+    let n = (Mat3::from_mat4(s.inv_view) * v.view_normal).normalize_or_zero();
+    let world = s.inv_view.transform_point3(v.view_pos);
+    let slope = smoothstep(s.slope[0], s.slope[1], 1.0 - n.y);
+    let crest = smoothstep(s.height[0], s.height[1], v.wave_height);
+    if slope * crest == 0.0 {
+        return 0.0;
+    }
+    let p = Vec2::new(world.x, world.z);
+    let d = s.direction;
+    let along = p.dot(d);
+    let across = p.dot(Vec2::new(-d.y, d.x));
+    let q = Vec2::new(along * s.scale[0] - s.speed * time, across * s.scale[1]);
+    let streak = smoothstep(s.noise[0], s.noise[1], fbm(hash, FRAGMENT_HASH, q));
+    s.strength * slope * crest * streak
 }
 
 /// Combines the terms as ocean.frag's `main` does.
