@@ -41,7 +41,8 @@ fn stages(c: &mut Criterion) {
     stormsea::pipeline::vertex::viewport_transform(&mut ocean, w, h);
     stormsea::pipeline::vertex::viewport_transform(&mut clouds, w, h);
     let shading = Shading::new(&s, &geo.camera);
-    let draws = shading.draws(&geo, &ocean, &clouds);
+    let bolt = geo.bolt_vertices();
+    let draws = shading.draws(&geo, &ocean, &bolt, &clouds);
     g.bench_function("bin/1920x1080", |b| b.iter(|| bin::bin(&draws)));
     let mut prims = Prims::new(&draws);
     let chunks = bin::bin(&draws);

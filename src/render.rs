@@ -1,7 +1,7 @@
 //! One frame from a scene: geometry, vertex stage, then the pipeline (or the wireframe view).
 //! This is the only module that knows both the scene's contents and the pipeline.
 
-use crate::geometry::{BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
+use crate::geometry::{lightning, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
 use crate::lane::Lane;
 use crate::output::{wireframe, WireLayer};
 use crate::pipeline::VertexBuffer;
@@ -12,6 +12,7 @@ use crate::shaders::cloud::{
     cloud_vertex, CloudFragmentUniforms, CloudVaryings, CloudVertexUniforms,
 };
 use crate::shaders::cloud_report::CloudReportUniforms;
+use crate::shaders::lightning::{BoltShader, Flash};
 use crate::shaders::ocean_fragment::OceanFragmentUniforms;
 use crate::shaders::ocean_vertex::{
     ocean_vertex_lanes, OceanVaryings, OceanVertexUniforms, RowNoise,
@@ -59,6 +60,8 @@ pub struct Geometry {
     pub camera: Camera,
     pub grid: OceanGrid,
     pub clouds: CloudMesh,
+    /// The lightning bolt's ribbons (positions, triangles); empty without lightning.
+    pub bolt: (Vec<Vec3>, Vec<[u32; 3]>),
 }
 
 impl Geometry {
@@ -87,11 +90,28 @@ impl Geometry {
                 }
             },
         );
+        let bolt = if scene.lightning.enabled {
+            let eye = Vec3::from(scene.camera.eye);
+            lightning::ribbons(&lightning::bolt(&scene.lightning), eye)
+        } else {
+            (Vec::new(), Vec::new())
+        };
         Geometry {
             camera,
             grid,
             clouds,
+            bolt,
         }
+    }
+
+    /// The bolt's vertex stage: positions only (one unused varying).
+    pub fn bolt_vertices(&self) -> VertexBuffer {
+        let vp = self.camera.proj * self.camera.view;
+        let pos = &self.bolt.0;
+        pipeline::vertex::run(pos.len(), 1, |i, out| {
+            out[0] = 1.0;
+            Some(vp * pos[i].extend(1.0))
+        })
     }
 
     /// The ocean's vertex stage.
@@ -124,6 +144,7 @@ pub struct Shading {
     pub clouds: CloudFragmentUniforms,
     pub clouds_report: CloudReportUniforms,
     pub cloud_model: CloudModel,
+    pub bolt: BoltShader,
     pub background: BackgroundUniforms,
 }
 
@@ -134,18 +155,22 @@ impl Shading {
             clouds: CloudFragmentUniforms::new(scene, camera.view),
             clouds_report: CloudReportUniforms::new(scene, camera.view),
             cloud_model: scene.clouds.model,
+            bolt: BoltShader {
+                color: Flash::new(scene, camera.view).map_or(Vec3::ZERO, |f| f.color * 2.0),
+            },
             background: BackgroundUniforms::new(&scene.background, scene.frame.height),
         }
     }
 
-    /// The frame's draws in submission order: the ocean, then the clouds.
+    /// The frame's draws in submission order: the ocean, the bolt (if any), the clouds.
     pub fn draws<'a>(
         &'a self,
         geometry: &'a Geometry,
         ocean: &'a VertexBuffer,
+        bolt: &'a VertexBuffer,
         clouds: &'a VertexBuffer,
-    ) -> [Draw<'a>; 2] {
-        [
+    ) -> Vec<Draw<'a>> {
+        let mut draws = vec![
             Draw {
                 vertices: ocean,
                 indices: &geometry.grid,
@@ -169,7 +194,20 @@ impl Shading {
                     cull: pipeline::Cull::Back,
                 },
             },
-        ]
+        ];
+        if !geometry.bolt.1.is_empty() {
+            draws.insert(
+                1,
+                Draw {
+                    vertices: bolt,
+                    indices: &geometry.bolt.1,
+                    shader: &self.bolt,
+                    blend: pipeline::Blend::Opaque,
+                    cull: pipeline::Cull::None,
+                },
+            );
+        }
+        draws
     }
 }
 
@@ -240,6 +278,7 @@ fn render_frame(
     let mut ocean_vb = timed(&mut times, "vertex:ocean", || geo.ocean_vertices(scene));
     geo.grid.release_heights();
     let mut cloud_vb = timed(&mut times, "vertex:clouds", || geo.cloud_vertices());
+    let mut bolt_vb = geo.bolt_vertices();
     let mut counters = Counters::default();
     let stored = geo.grid.stored_count();
     counters.vertices_culled = (geo.grid.vertex_count() - stored + geo.clouds.scene_vertex_count()
@@ -254,8 +293,9 @@ fn render_frame(
             timed(&mut times, "viewport", || {
                 pipeline::vertex::viewport_transform(&mut ocean_vb, width, height);
                 pipeline::vertex::viewport_transform(&mut cloud_vb, width, height);
+                pipeline::vertex::viewport_transform(&mut bolt_vb, width, height);
             });
-            let draws = shading.draws(&geo, &ocean_vb, &cloud_vb);
+            let draws = shading.draws(&geo, &ocean_vb, &bolt_vb, &cloud_vb);
             let bgf = |_x: u32, y: u32| background(&bg, y);
             let target = pipeline::Target {
                 width,

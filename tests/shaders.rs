@@ -355,6 +355,7 @@ fn report_cloud_shader_terms_at_hand_computed_points() {
         directional: 0.08,
         alpha: [0.88, 0.98],
         edge: 0.7,
+        flash: None,
     };
     // One octave is ofNoise itself; more are the normalized weighted sum.
     let p = Vec3::new(0.3, 1.7, -2.2);

@@ -4,6 +4,7 @@
 pub mod blocks;
 pub mod camera;
 pub mod clouds;
+pub mod lightning;
 pub mod ocean;
 mod rng;
 

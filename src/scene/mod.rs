@@ -63,6 +63,30 @@ pub struct Scene {
     pub foam: Foam,
     pub fog: Fog,
     pub clouds: Clouds,
+    pub lightning: Lightning,
+}
+
+/// A lightning flash (the report's "with more time"): a branching bolt from a cloud to the
+/// sea, a light inside the cloud it starts in, and a light on the waves below.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lightning {
+    pub enabled: bool,
+    /// Where the bolt starts (in a cloud) and where it meets the sea, world space.
+    pub start: [f32; 3],
+    pub end: [f32; 3],
+    /// Seed of the bolt's zigzag and branches.
+    pub seed: u64,
+    /// Flash moment and length: brightness `intensity * exp(-((time - at) / duration)^2)`.
+    pub at: f32,
+    pub duration: f32,
+    pub intensity: f32,
+    pub color: [f32; 3],
+    /// Bolt width, world units.
+    pub width: f32,
+    /// Glow radius in the cloud, and the light's falloff distance on the waves.
+    pub cloud_radius: f32,
+    pub sea_radius: f32,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -203,6 +203,16 @@ impl Scene {
         float_in("fog.scale", fg.scale, 0.0, 1.0e4)?;
         float_in("fog.max", fg.max, 0.0, 1.0)?;
 
+        let li = &self.lightning;
+        floats_in("lightning.start", &li.start, -BIG, BIG)?;
+        floats_in("lightning.end", &li.end, -BIG, BIG)?;
+        float_in("lightning.at", li.at, -1.0e5, 1.0e5)?;
+        float_in("lightning.duration", li.duration, 1.0e-3, 1.0e3)?;
+        float_in("lightning.intensity", li.intensity, 0.0, 100.0)?;
+        floats_in("lightning.color", &li.color, 0.0, 10.0)?;
+        float_in("lightning.width", li.width, 1.0e-3, 1.0e3)?;
+        float_in("lightning.cloud_radius", li.cloud_radius, 1.0e-3, 1.0e5)?;
+        float_in("lightning.sea_radius", li.sea_radius, 1.0e-3, 1.0e5)?;
         let cl = &self.clouds;
         int_in("clouds.count", cl.count as u64, 0, 10_000)?;
         range_in("clouds.center_x", cl.center_x, -BIG, BIG)?;

@@ -18,6 +18,7 @@
 //! carries stay faint; the rim and the silhouette fade use the smooth interpolated normal.
 
 use super::cloud::CloudVaryings;
+use super::lightning::Flash;
 use super::{mix3, smoothstep};
 use crate::noise::of_noise3;
 use crate::pipeline::{Fragment, FragmentShader};
@@ -40,6 +41,8 @@ pub struct CloudReportUniforms {
     pub directional: f32,
     pub alpha: [f32; 2],
     pub edge: f32,
+    /// A lightning flash glowing inside its cloud, if any.
+    pub flash: Option<Flash>,
 }
 
 impl CloudReportUniforms {
@@ -58,6 +61,7 @@ impl CloudReportUniforms {
             directional: r.directional,
             alpha: r.alpha,
             edge: r.edge,
+            flash: Flash::new(scene, view),
         }
     }
 }
@@ -86,6 +90,8 @@ pub struct CloudReportTerms {
     pub rim: f32,
     /// `smoothstep(0, edge, max(Ni.V, 0))`.
     pub edge: f32,
+    /// The flash's glow at this point (0 without a flash).
+    pub glow: Vec3,
 }
 
 /// The terms from the varyings and the screen-space derivatives of the view position.
@@ -112,13 +118,18 @@ pub fn cloud_report_terms(
         directional: n.dot(u.light_dir).max(0.0),
         rim: (1.0 - facing).powi(3),
         edge: smoothstep(0.0, u.edge, facing),
+        glow: u.flash.map_or(Vec3::ZERO, |f| f.cloud_glow(world)),
     }
 }
 
 /// cloud.frag `main`: colour and alpha.
 pub fn cloud_report_fragment(u: &CloudReportUniforms, t: &CloudReportTerms) -> Vec4 {
     let base = mix3(u.core, u.storm, t.density);
-    let rgb = base * (1.0 + u.directional * t.directional) + u.storm * (u.rim * t.rim);
+    let mut rgb = base * (1.0 + u.directional * t.directional) + u.storm * (u.rim * t.rim);
+    if u.flash.is_some() {
+        // Lit from inside: thin parts glow more than the dense core.
+        rgb += t.glow * (1.0 - 0.5 * t.density);
+    }
     let a = (u.alpha[0] + (u.alpha[1] - u.alpha[0]) * t.density) * t.edge;
     rgb.extend(a)
 }

@@ -4,6 +4,7 @@
 pub mod background;
 pub mod cloud;
 pub mod cloud_report;
+pub mod lightning;
 pub mod ocean_fragment;
 pub mod ocean_vertex;
 

@@ -11,6 +11,7 @@ use crate::pipeline::{Fragment, FragmentShader};
 use crate::scene::{FoamModel, Scene, ShadingModel};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
+use super::lightning::Flash;
 use super::ocean_vertex::OceanVaryings;
 
 /// Uniforms of ocean.frag.
@@ -48,6 +49,8 @@ pub struct OceanFragmentUniforms {
     pub foam_model: FoamModel,
     /// Streaky foam ([`FoamModel::Streaks`]).
     pub streaks: StreakUniforms,
+    /// A lightning flash lighting the waves, if any.
+    pub flash: Option<Flash>,
 }
 
 /// Uniforms of the streaky foam.
@@ -98,6 +101,7 @@ impl OceanFragmentUniforms {
             time: scene.time,
             hash: scene.noise.hash,
             foam_model: f.model,
+            flash: Flash::new(scene, view),
             streaks: {
                 let st = &f.streaks;
                 StreakUniforms {
@@ -130,6 +134,9 @@ pub struct OceanTerms {
     pub steepness: f32,
     /// Streaky foam (0 in the shipped foam model).
     pub streaks: f32,
+    /// The lightning flash's diffuse and specular light (0 without a flash).
+    pub flash_diffuse: Vec3,
+    pub flash_specular: Vec3,
     /// Final foam amount after both foam terms and the clamp.
     pub foam: f32,
     pub fog: f32,
@@ -156,6 +163,15 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
         u.fresnel[1],
         (1.0 - n.dot(view).max(0.0)).powi(4),
     ) * df;
+
+    let (mut flash_diffuse, mut flash_specular) = (Vec3::ZERO, Vec3::ZERO);
+    if let Some(f) = &u.flash {
+        // Lit like the main light, by the flash's own direction and falloff.
+        let (c, lf) = f.sea_light(pos);
+        let hf = (lf + view).normalize_or_zero();
+        flash_diffuse = n.dot(lf).max(0.0) * c;
+        flash_specular = u.specular * n.dot(hf).max(0.0).powf(u.shininess) * c;
+    }
 
     let depth_factor = ((v.wave_height + 25.0) / 50.0).clamp(0.0, 1.0);
     let mut water = mix3(u.deep, u.shallow, depth_factor);
@@ -190,6 +206,8 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
         crest_foam,
         steepness,
         streaks,
+        flash_diffuse,
+        flash_specular,
         foam,
         fog,
     }
@@ -218,7 +236,11 @@ pub fn streak_foam(s: &StreakUniforms, hash: HashMode, time: f32, v: &OceanVaryi
 
 /// Combines the terms as ocean.frag's `main` does.
 pub fn combine(u: &OceanFragmentUniforms, t: &OceanTerms) -> Vec3 {
-    let lit = t.water * (t.ambient + t.diffuse) + t.specular;
+    let lit = if u.flash.is_some() {
+        t.water * (t.ambient + t.diffuse + t.flash_diffuse) + t.specular + t.flash_specular
+    } else {
+        t.water * (t.ambient + t.diffuse) + t.specular
+    };
     let lit = mix3(lit, u.sky, u.sky_mix * t.fresnel);
     let color = mix3(lit, u.foam_color, t.foam);
     mix3(color, u.fog_color, t.fog)
