@@ -19,9 +19,9 @@
 
 use super::clip::{classify, Clipped};
 use super::draw::{padded, triangle_ref, Blend, ClippedTri, Cull, PrimRef, Prims};
-use super::raster::{row_run, set_up, VisBuffer};
+use super::raster::{fan_pieces, row_run, set_up, step, SampleDeltas, VisBuffer};
 use super::resolve::to_unorm8;
-use super::setup::{to_window, Setup};
+use super::setup::Setup;
 use super::shade::Shader;
 use super::stats::Counters;
 use rayon::prelude::*;
@@ -98,12 +98,7 @@ fn bin_bands(prims: &mut Prims<'_>, vis: &VisBuffer, c: &mut Counters) -> Vec<Ve
                 }
                 Clipped::Polygon(fan) => {
                     c.triangles_clipped += 1;
-                    for (k, tri) in fan.chunks_exact(3).enumerate() {
-                        let mut v = [tri[0], tri[1], tri[2]];
-                        for cv in &mut v {
-                            cv.pos = to_window(cv.pos, width, height);
-                        }
-                        let rk = r | (k as PrimRef + 1);
+                    for (rk, v) in fan_pieces(&fan, r, width, height) {
                         if let Some(s) = set_up(v.map(|cv| cv.pos), vis, c) {
                             if push(&s, rk, c) {
                                 clipped.push(ClippedTri {
@@ -146,12 +141,7 @@ fn blend_band(
         let (_, pos, _) = prims.fetch(r);
         let s = Setup::with_samples(pos, vis.width, vis.height, &vis.pattern)
             .expect("a binned primitive sets up");
-        let mut delta = [[0i64; 3]; 16];
-        for (d, &o) in delta.iter_mut().zip(&vis.pattern.offsets) {
-            *d = [0, 1, 2].map(|k| s.sample_delta(k, o));
-        }
-        let delta = &delta[..n];
-        let reach = [0, 1, 2].map(|k| s.min_edge[k] - delta.iter().map(|d| d[k]).max().unwrap());
+        let deltas = SampleDeltas::new(&s, &vis.pattern);
         let (ra, rb) = (s.min_y.max(y0 as i32), s.max_y.min(y1));
         if ra > rb {
             continue;
@@ -161,7 +151,7 @@ fn blend_band(
         let last = (s.max_x - s.min_x) as i64;
         let mut row = edges.map(|e| e.origin);
         for py in ra..=rb {
-            let (lo, hi) = row_run(row, &edges, reach, last);
+            let (lo, hi) = row_run(row, &edges, deltas.reach, last);
             let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
             for px in lo..=hi {
                 let x = s.min_x + px as i32;
@@ -170,11 +160,10 @@ fn blend_band(
                 // Samples covered, in front of the opaque scene, and still showing through.
                 let mut mask = 0u32;
                 let mut depth = 1.0;
-                for (j, d) in delta.iter().enumerate() {
+                for (j, es) in deltas.samples(e).enumerate() {
                     if acc[local + j].1 < OPAQUE_ENOUGH {
                         continue; // hidden behind nearer layers already
                     }
-                    let es = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
                     if s.inside(es) {
                         c.fragments += 1;
                         let z = plane.depth(es);
@@ -195,13 +184,9 @@ fn blend_band(
                         c.blended_samples += 1;
                     }
                 }
-                e[0] += edges[0].step_x;
-                e[1] += edges[1].step_x;
-                e[2] += edges[2].step_x;
+                step(&mut e, &edges, |e| e.step_x);
             }
-            row[0] += edges[0].step_y;
-            row[1] += edges[1].step_y;
-            row[2] += edges[2].step_y;
+            step(&mut row, &edges, |e| e.step_y);
         }
     }
     for (dst, (col, t)) in colors.iter_mut().zip(&acc) {

@@ -13,7 +13,7 @@
 //! and any schedule.
 
 use super::bin::Chunk;
-use super::clip::{classify, Clipped};
+use super::clip::{classify, ClipVertex, Clipped};
 use super::draw::{padded, triangle_ref, ClippedTri, Cull, Draw, PrimRef, NONE, PIECE_BITS};
 use super::setup::{to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
@@ -186,16 +186,8 @@ fn raster_triangle(
         }
         Clipped::Polygon(fan) => {
             c.triangles_clipped += 1;
-            for (k, tri) in fan.chunks_exact(3).enumerate() {
-                // Clipped vertices are in front of the eye and in the guard band.
-                let mut v = [tri[0], tri[1], tri[2]];
-                for cv in &mut v {
-                    cv.pos = to_window(cv.pos, width, height);
-                }
-                let pos = v.map(|cv| cv.pos);
-                debug_assert!(k + 1 < 1 << PIECE_BITS);
-                let rk = r | (k as PrimRef + 1);
-                if let Some(s) = set_up(pos, vis, c) {
+            for (rk, v) in fan_pieces(&fan, r, width, height) {
+                if let Some(s) = set_up(v.map(|cv| cv.pos), vis, c) {
                     if draw.cull == Cull::Back && !s.front_facing() {
                         c.triangles_backface += 1;
                         continue;
@@ -219,6 +211,25 @@ fn raster_setup(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     } else {
         rasterize_samples(vis, s, r, c);
     }
+}
+
+/// The triangles of triangle `r`'s clipped polygon fan, in window form, with their references
+/// (`r | (1 + k)` for piece `k`).
+pub(super) fn fan_pieces(
+    fan: &[ClipVertex],
+    r: PrimRef,
+    width: u32,
+    height: u32,
+) -> impl Iterator<Item = (PrimRef, [ClipVertex; 3])> + '_ {
+    fan.chunks_exact(3).enumerate().map(move |(k, tri)| {
+        debug_assert!(k + 1 < 1 << PIECE_BITS);
+        // Clipped vertices are in front of the eye and in the guard band.
+        let v = [tri[0], tri[1], tri[2]].map(|mut cv| {
+            cv.pos = to_window(cv.pos, width, height);
+            cv
+        });
+        (r | (k as PrimRef + 1), v)
+    })
 }
 
 /// Sets a triangle up for the buffer's sample pattern, counting why it was dropped.
@@ -270,6 +281,45 @@ pub(super) fn row_run(row: [i64; 3], edges: &[Edge; 3], m: [i64; 3], last: i64) 
     (lo, hi)
 }
 
+/// Adds one step of each edge (`step_x` or `step_y`).
+#[inline(always)]
+pub(super) fn step(e: &mut [i64; 3], edges: &[Edge; 3], along: fn(&Edge) -> i64) {
+    for k in 0..3 {
+        e[k] += along(&edges[k]);
+    }
+}
+
+/// A triangle's edge offsets from a pixel's centre to each of its samples, and the bound
+/// each centre edge value must reach for some sample to be inside (pixels that miss it
+/// hold no covered sample).
+pub(super) struct SampleDeltas {
+    delta: [[i64; 3]; 16],
+    n: usize,
+    pub reach: [i64; 3],
+}
+
+impl SampleDeltas {
+    #[inline]
+    pub(super) fn new(s: &Setup, pattern: &SamplePattern) -> Self {
+        let n = pattern.count();
+        let mut delta = [[0i64; 3]; 16];
+        for (d, &o) in delta.iter_mut().zip(&pattern.offsets) {
+            *d = [0, 1, 2].map(|k| s.sample_delta(k, o));
+        }
+        let reach =
+            [0, 1, 2].map(|k| s.min_edge[k] - delta[..n].iter().map(|d| d[k]).max().unwrap());
+        SampleDeltas { delta, n, reach }
+    }
+
+    /// The edge values of each sample, given the pixel centre's.
+    #[inline(always)]
+    pub(super) fn samples(&self, e: [i64; 3]) -> impl Iterator<Item = [i64; 3]> + '_ {
+        self.delta[..self.n]
+            .iter()
+            .map(move |d| [e[0] + d[0], e[1] + d[1], e[2] + d[2]])
+    }
+}
+
 /// Every covered sample of the triangle, depth-tested: one sample per pixel at its centre.
 #[inline]
 fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
@@ -287,14 +337,10 @@ fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
                 debug_assert!(s.inside(e));
                 c.fragments += 1;
                 vis.test(base + px as usize, plane.depth(e), r);
-                e[0] += edges[0].step_x;
-                e[1] += edges[1].step_x;
-                e[2] += edges[2].step_x;
+                step(&mut e, &edges, |e| e.step_x);
             }
         }
-        row[0] += edges[0].step_y;
-        row[1] += edges[1].step_y;
-        row[2] += edges[2].step_y;
+        step(&mut row, &edges, |e| e.step_y);
     }
 }
 
@@ -304,40 +350,28 @@ fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
 fn rasterize_samples(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     let n = vis.pattern.count();
     let width = vis.width as usize;
-    let mut delta = [[0i64; 3]; 16];
-    for (d, &o) in delta.iter_mut().zip(&vis.pattern.offsets) {
-        *d = [0, 1, 2].map(|k| s.sample_delta(k, o));
-    }
-    let delta = &delta[..n];
-    // A pixel may hold a covered sample only where each edge reaches its bound with the
-    // most favourable sample.
-    let reach = [0, 1, 2].map(|k| s.min_edge[k] - delta.iter().map(|d| d[k]).max().unwrap());
+    let deltas = SampleDeltas::new(s, &vis.pattern);
     let edges = s.edges_from(s.min_x, s.min_y);
     let plane = s.depth_plane();
     let last = (s.max_x - s.min_x) as i64;
     let mut row = edges.map(|e| e.origin);
     for py in s.min_y..=s.max_y {
-        let (lo, hi) = row_run(row, &edges, reach, last);
+        let (lo, hi) = row_run(row, &edges, deltas.reach, last);
         if lo <= hi {
             let base = (py as usize * width + s.min_x as usize) * n;
             let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
             for px in lo..=hi {
                 let cell = base + px as usize * n;
-                for (j, d) in delta.iter().enumerate() {
-                    let es = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
+                for (j, es) in deltas.samples(e).enumerate() {
                     if s.inside(es) {
                         c.fragments += 1;
                         vis.test(cell + j, plane.depth(es), r);
                     }
                 }
-                e[0] += edges[0].step_x;
-                e[1] += edges[1].step_x;
-                e[2] += edges[2].step_x;
+                step(&mut e, &edges, |e| e.step_x);
             }
         }
-        row[0] += edges[0].step_y;
-        row[1] += edges[1].step_y;
-        row[2] += edges[2].step_y;
+        step(&mut row, &edges, |e| e.step_y);
     }
 }
 
