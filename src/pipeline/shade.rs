@@ -1,4 +1,5 @@
-//! Fragment shading: once per pixel, for the primitive the visibility buffer kept.
+//! Fragment shading: once per pixel per primitive among its samples, for the primitives the
+//! visibility buffer kept.
 //!
 //! Varyings are interpolated perspective-correctly at the pixel centre; their derivatives are
 //! the quad differences described at [`Fragment`]. Pixels no primitive covers take the
