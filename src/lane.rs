@@ -101,9 +101,24 @@ pub trait Lane:
     fn floor(self) -> Self;
     fn abs(self) -> Self;
     /// Applies `f` to every lane.
-    fn map(self, f: impl FnMut(f32) -> f32) -> Self;
+    #[inline(always)]
+    fn map(self, mut f: impl FnMut(f32) -> f32) -> Self {
+        let mut a = self.to_array();
+        for v in a.as_mut() {
+            *v = f(*v);
+        }
+        Self::from_array(a)
+    }
     /// Applies `f` to every lane, building two lane values from its pairs.
-    fn map2(self, f: impl FnMut(f32) -> (f32, f32)) -> (Self, Self);
+    #[inline(always)]
+    fn map2(self, mut f: impl FnMut(f32) -> (f32, f32)) -> (Self, Self) {
+        let v = self.to_array();
+        let (mut a, mut b) = (Self::Array::default(), Self::Array::default());
+        for k in 0..Self::LANES {
+            (a.as_mut()[k], b.as_mut()[k]) = f(v.as_ref()[k]);
+        }
+        (Self::from_array(a), Self::from_array(b))
+    }
 }
 
 impl Lane for f32 {
@@ -161,14 +176,6 @@ impl Lane for f32 {
     fn abs(self) -> Self {
         f32::abs(self)
     }
-    #[inline(always)]
-    fn map(self, mut f: impl FnMut(f32) -> f32) -> Self {
-        f(self)
-    }
-    #[inline(always)]
-    fn map2(self, mut f: impl FnMut(f32) -> (f32, f32)) -> (Self, Self) {
-        f(self)
-    }
 }
 
 impl Lane for F8 {
@@ -215,20 +222,6 @@ impl Lane for F8 {
     #[inline(always)]
     fn abs(self) -> Self {
         f32x8::abs(self)
-    }
-    #[inline(always)]
-    fn map(self, mut f: impl FnMut(f32) -> f32) -> Self {
-        f32x8::new(self.to_array().map(&mut f))
-    }
-    #[inline(always)]
-    fn map2(self, mut f: impl FnMut(f32) -> (f32, f32)) -> (Self, Self) {
-        let v = self.to_array();
-        let mut a = [0.0; 8];
-        let mut b = [0.0; 8];
-        for k in 0..8 {
-            (a[k], b[k]) = f(v[k]);
-        }
-        (f32x8::new(a), f32x8::new(b))
     }
 }
 

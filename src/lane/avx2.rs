@@ -229,20 +229,6 @@ impl Lane for F8Avx {
             avx!(_mm256_castsi256_ps(_mm256_set1_epi32(i32::MAX))),
         ))
     }
-    #[inline(always)]
-    fn map(self, f: impl FnMut(f32) -> f32) -> Self {
-        Self::from_array(self.to_array().map(f))
-    }
-    #[inline(always)]
-    fn map2(self, mut f: impl FnMut(f32) -> (f32, f32)) -> (Self, Self) {
-        let v = self.to_array();
-        let mut a = [0.0; 8];
-        let mut b = [0.0; 8];
-        for k in 0..8 {
-            (a[k], b[k]) = f(v[k]);
-        }
-        (Self::from_array(a), Self::from_array(b))
-    }
 }
 
 #[cfg(test)]
