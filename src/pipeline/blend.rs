@@ -19,7 +19,7 @@
 
 use super::clip::{classify, Clipped};
 use super::draw::{padded, triangle_ref, Blend, ClippedTri, Cull, PrimRef, Prims};
-use super::raster::{fan_pieces, row_run, set_up, step, SampleDeltas, VisBuffer};
+use super::raster::{fan_pieces, for_each_pixel, set_up, SampleDeltas, VisBuffer};
 use super::resolve::to_unorm8;
 use super::setup::Setup;
 use super::shade::Shader;
@@ -146,48 +146,38 @@ fn blend_band(
         if ra > rb {
             continue;
         }
-        let edges = s.edges_from(s.min_x, ra);
         let plane = s.depth_plane();
-        let last = (s.max_x - s.min_x) as i64;
-        let mut row = edges.map(|e| e.origin);
-        for py in ra..=rb {
-            let (lo, hi) = row_run(row, &edges, deltas.reach, last);
-            let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
-            for px in lo..=hi {
-                let x = s.min_x + px as i32;
-                let pixel = py as usize * width + x as usize;
-                let local = ((py as u32 - y0) as usize * width + x as usize) * n;
-                // Samples covered, in front of the opaque scene, and still showing through.
-                let mut mask = 0u32;
-                let mut depth = 1.0;
-                for (j, es) in deltas.samples(e).enumerate() {
-                    if acc[local + j].1 < OPAQUE_ENOUGH {
-                        continue; // hidden behind nearer layers already
-                    }
-                    if s.inside(es) {
-                        c.fragments += 1;
-                        let z = plane.depth(es);
-                        if z < vis.get(pixel * n + j).0 {
-                            mask |= 1 << j;
-                            depth = z;
-                        }
+        for_each_pixel(&s, deltas.reach, ra, rb, |x, py, e| {
+            let pixel = py as usize * width + x as usize;
+            let local = ((py as u32 - y0) as usize * width + x as usize) * n;
+            // Samples covered, in front of the opaque scene, and still showing through.
+            let mut mask = 0u32;
+            let mut depth = 1.0;
+            for (j, es) in deltas.samples(e).enumerate() {
+                if acc[local + j].1 < OPAQUE_ENOUGH {
+                    continue; // hidden behind nearer layers already
+                }
+                if s.inside(es) {
+                    c.fragments += 1;
+                    let z = plane.depth(es);
+                    if z < vis.get(pixel * n + j).0 {
+                        mask |= 1 << j;
+                        depth = z;
                     }
                 }
-                if mask != 0 {
-                    let rgba = sh.shade(prims, vis, r, x as u32, py as u32, depth);
-                    let a = rgba.w.clamp(0.0, 1.0);
-                    let src = rgba.truncate().clamp(glam::Vec3::ZERO, glam::Vec3::ONE) * a;
-                    for j in (0..n).filter(|j| mask & (1 << j) != 0) {
-                        let (col, t) = &mut acc[local + j];
-                        *col += src * *t;
-                        *t *= 1.0 - a;
-                        c.blended_samples += 1;
-                    }
-                }
-                step(&mut e, &edges, |e| e.step_x);
             }
-            step(&mut row, &edges, |e| e.step_y);
-        }
+            if mask != 0 {
+                let rgba = sh.shade(prims, vis, r, x as u32, py as u32, depth);
+                let a = rgba.w.clamp(0.0, 1.0);
+                let src = rgba.truncate().clamp(glam::Vec3::ZERO, glam::Vec3::ONE) * a;
+                for j in (0..n).filter(|j| mask & (1 << j) != 0) {
+                    let (col, t) = &mut acc[local + j];
+                    *col += src * *t;
+                    *t *= 1.0 - a;
+                    c.blended_samples += 1;
+                }
+            }
+        });
     }
     for (dst, (col, t)) in colors.iter_mut().zip(&acc) {
         if *t < 1.0 {

@@ -260,7 +260,7 @@ pub(super) fn set_up(pos: [glam::Vec4; 3], vis: &VisBuffer, c: &mut Counters) ->
 /// edge value `row[k] + x * step_x` reaches `m[k]`; `lo > hi` when there is none. A row of a
 /// convex triangle covers one run, so solving each edge exactly visits no pixel outside it.
 #[inline(always)]
-pub(super) fn row_run(row: [i64; 3], edges: &[Edge; 3], m: [i64; 3], last: i64) -> (i64, i64) {
+fn row_run(row: [i64; 3], edges: &[Edge; 3], m: [i64; 3], last: i64) -> (i64, i64) {
     let (mut lo, mut hi) = (0i64, last);
     for k in 0..3 {
         let (e, step) = (row[k], edges[k].step_x);
@@ -283,7 +283,7 @@ pub(super) fn row_run(row: [i64; 3], edges: &[Edge; 3], m: [i64; 3], last: i64) 
 
 /// Adds one step of each edge (`step_x` or `step_y`).
 #[inline(always)]
-pub(super) fn step(e: &mut [i64; 3], edges: &[Edge; 3], along: fn(&Edge) -> i64) {
+fn step(e: &mut [i64; 3], edges: &[Edge; 3], along: fn(&Edge) -> i64) {
     for k in 0..3 {
         e[k] += along(&edges[k]);
     }
@@ -320,28 +320,42 @@ impl SampleDeltas {
     }
 }
 
+/// Calls `f(x, y, e)` for every pixel of rows `ya..=yb` in the triangle's run, where every
+/// centre edge value `e` reaches `reach` (the fill rule's bounds for one sample per pixel,
+/// [`SampleDeltas::reach`] for several): the one traversal that rasterization and blending
+/// share.
+#[inline(always)]
+pub(super) fn for_each_pixel(
+    s: &Setup,
+    reach: [i64; 3],
+    ya: i32,
+    yb: i32,
+    mut f: impl FnMut(i32, i32, [i64; 3]),
+) {
+    let edges = s.edges_from(s.min_x, ya);
+    let last = (s.max_x - s.min_x) as i64;
+    let mut row = edges.map(|e| e.origin);
+    for py in ya..=yb {
+        let (lo, hi) = row_run(row, &edges, reach, last);
+        let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
+        for px in lo..=hi {
+            f(s.min_x + px as i32, py, e);
+            step(&mut e, &edges, |e| e.step_x);
+        }
+        step(&mut row, &edges, |e| e.step_y);
+    }
+}
+
 /// Every covered sample of the triangle, depth-tested: one sample per pixel at its centre.
 #[inline]
 fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     let width = vis.width as usize;
-    let edges = s.edges_from(s.min_x, s.min_y);
     let plane = s.depth_plane();
-    let last = (s.max_x - s.min_x) as i64;
-    let mut row = edges.map(|e| e.origin);
-    for py in s.min_y..=s.max_y {
-        let (lo, hi) = row_run(row, &edges, s.min_edge, last);
-        if lo <= hi {
-            let base = py as usize * width + s.min_x as usize;
-            let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
-            for px in lo..=hi {
-                debug_assert!(s.inside(e));
-                c.fragments += 1;
-                vis.test(base + px as usize, plane.depth(e), r);
-                step(&mut e, &edges, |e| e.step_x);
-            }
-        }
-        step(&mut row, &edges, |e| e.step_y);
-    }
+    for_each_pixel(s, s.min_edge, s.min_y, s.max_y, |x, y, e| {
+        debug_assert!(s.inside(e));
+        c.fragments += 1;
+        vis.test(y as usize * width + x as usize, plane.depth(e), r);
+    });
 }
 
 /// [`rasterize`] for several samples per pixel: each sample's edge values are the centre's
@@ -351,28 +365,16 @@ fn rasterize_samples(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     let n = vis.pattern.count();
     let width = vis.width as usize;
     let deltas = SampleDeltas::new(s, &vis.pattern);
-    let edges = s.edges_from(s.min_x, s.min_y);
     let plane = s.depth_plane();
-    let last = (s.max_x - s.min_x) as i64;
-    let mut row = edges.map(|e| e.origin);
-    for py in s.min_y..=s.max_y {
-        let (lo, hi) = row_run(row, &edges, deltas.reach, last);
-        if lo <= hi {
-            let base = (py as usize * width + s.min_x as usize) * n;
-            let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
-            for px in lo..=hi {
-                let cell = base + px as usize * n;
-                for (j, es) in deltas.samples(e).enumerate() {
-                    if s.inside(es) {
-                        c.fragments += 1;
-                        vis.test(cell + j, plane.depth(es), r);
-                    }
-                }
-                step(&mut e, &edges, |e| e.step_x);
+    for_each_pixel(s, deltas.reach, s.min_y, s.max_y, |x, y, e| {
+        let cell = (y as usize * width + x as usize) * n;
+        for (j, es) in deltas.samples(e).enumerate() {
+            if s.inside(es) {
+                c.fragments += 1;
+                vis.test(cell + j, plane.depth(es), r);
             }
         }
-        step(&mut row, &edges, |e| e.step_y);
-    }
+    });
 }
 
 #[cfg(test)]
