@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::Vec3;
-use stormsea::pipeline::{bin, raster, shade, Prims};
+use stormsea::pipeline::{bin, raster, shade, Only, Prims, Probe};
 use stormsea::render::{Geometry, Shading};
 use stormsea::shaders::background::background;
 use stormsea::{render, Preset, Scene, View};
@@ -49,17 +49,17 @@ fn stages(c: &mut Criterion) {
     g.bench_function("setup-raster/1920x1080", |b| {
         b.iter(|| {
             let vis = raster::VisBuffer::new(w, h, 1);
-            raster::raster(&draws, &prims.bases, &chunks, &vis)
+            raster::raster(&draws, &prims.bases, &chunks, &vis, &Probe::off())
         })
     });
     let vis = raster::VisBuffer::new(w, h, 1);
-    prims.clipped = raster::raster(&draws, &prims.bases, &chunks, &vis).clipped;
+    prims.clipped = raster::raster(&draws, &prims.bases, &chunks, &vis, &Probe::off()).clipped;
     let bg = shading.background;
     let bgf = move |_x: u32, y: u32| -> Vec3 { background(&bg, y) };
     g.bench_function("shade/1920x1080", |b| {
-        b.iter(|| shade::shade(&prims, &vis, &bgf, 1.0))
+        b.iter(|| shade::shade(&prims, &vis, &bgf, 1.0, Only::All, &Probe::off()))
     });
-    let (colors, _, _) = shade::shade(&prims, &vis, &bgf, 1.0);
+    let colors = shade::shade(&prims, &vis, &bgf, 1.0, Only::All, &Probe::off()).colors;
     g.bench_function("resolve/1920x1080", |b| {
         b.iter(|| stormsea::pipeline::resolve::resolve(colors.clone(), w, h, 1))
     });

@@ -27,6 +27,7 @@ pub mod math;
 pub mod noise;
 pub mod output;
 pub mod pipeline;
+pub mod profile;
 pub mod render;
 pub mod scene;
 pub mod shaders;

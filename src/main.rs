@@ -4,6 +4,8 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use stormsea::output::HeatKind;
+use stormsea::profile::Report;
 use stormsea::{Error, Preset, Scene, View};
 
 #[derive(Parser)]
@@ -17,6 +19,8 @@ struct Cli {
 enum Command {
     /// Render a still to PNG.
     Render(RenderArgs),
+    /// Measure what each stage, shader and shader term costs.
+    Profile(ProfileArgs),
     /// Print a preset as a complete, commented scene file.
     Scene {
         /// Which preset.
@@ -30,6 +34,50 @@ struct RenderArgs {
     /// Output PNG path (written atomically).
     #[arg(short, long, default_value = "storm.png")]
     output: PathBuf,
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// What to draw: the frame, its wireframe, or a heat map (cost, overdraw,
+    /// triangle-size, nan) with its legend.
+    #[arg(long, value_enum, default_value = "shaded")]
+    view: View,
+    /// Print per-stage times and counters.
+    #[arg(long)]
+    stats: bool,
+}
+
+#[derive(Args)]
+struct ProfileArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// End-to-end runs; the table gives their median, min and max.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeat: u32,
+    /// Write the report as JSON (schema in README, "Profiling").
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write the last run as a Chrome trace (open in https://ui.perfetto.dev or chrome://tracing).
+    #[arg(long, value_name = "FILE")]
+    trace: Option<PathBuf>,
+    /// Also render a heat map (written to --out).
+    #[arg(long, value_enum, requires = "out")]
+    heatmap: Option<HeatKind>,
+    /// Where the heat map goes.
+    #[arg(long, value_name = "FILE", requires = "heatmap")]
+    out: Option<PathBuf>,
+    /// Print the deltas against an earlier `--json` report.
+    #[arg(long, value_name = "FILE")]
+    baseline: Option<PathBuf>,
+    /// Skip timing each shader term (one shading pass per term and run).
+    #[arg(long)]
+    no_terms: bool,
+    /// Also write the last run's frame to this PNG.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+}
+
+/// Which scene, at which size and time, on how many threads.
+#[derive(Args)]
+struct SceneArgs {
     /// Embedded preset to start from.
     #[arg(long, value_enum, conflicts_with = "scene")]
     preset: Option<Preset>,
@@ -57,15 +105,9 @@ struct RenderArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
-    /// What to draw.
-    #[arg(long, value_enum, default_value = "shaded")]
-    view: View,
-    /// Print per-stage times and counters.
-    #[arg(long)]
-    stats: bool,
 }
 
-fn load_scene(a: &RenderArgs) -> Result<Scene, Error> {
+fn load_scene(a: &SceneArgs) -> Result<Scene, Error> {
     let mut sets = a.sets.clone();
     if let Some(w) = a.width {
         sets.push(format!("frame.width={w}"));
@@ -99,8 +141,8 @@ fn load_scene(a: &RenderArgs) -> Result<Scene, Error> {
 
 fn run_render(a: RenderArgs) -> Result<(), Error> {
     let start = std::time::Instant::now();
-    let scene = load_scene(&a)?;
-    let frame = stormsea::with_threads(a.threads, || stormsea::render(&scene, a.view))??;
+    let scene = load_scene(&a.scene)?;
+    let frame = stormsea::with_threads(a.scene.threads, || stormsea::render(&scene, a.view))??;
     let t = std::time::Instant::now();
     let png = stormsea::output::encode_png(&frame.image)?;
     let encode = t.elapsed();
@@ -109,8 +151,8 @@ fn run_render(a: RenderArgs) -> Result<(), Error> {
     if a.stats {
         let total = start.elapsed();
         eprintln!("stage              ms");
-        for (name, d) in &s.times.stages {
-            eprintln!("{name:<14} {:>7.1}", d.as_secs_f64() * 1e3);
+        for st in &s.times.stages {
+            eprintln!("{:<14} {:>7.1}", st.name, st.time.as_secs_f64() * 1e3);
         }
         eprintln!("{:<14} {:>7.1}", "encode", encode.as_secs_f64() * 1e3);
         eprintln!("{:<14} {:>7.1}", "total", total.as_secs_f64() * 1e3);
@@ -147,10 +189,56 @@ fn run_render(a: RenderArgs) -> Result<(), Error> {
     Ok(())
 }
 
+fn read_file(path: &PathBuf) -> Result<String, Error> {
+    std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.clone(),
+        source,
+    })
+}
+
+fn run_profile(a: ProfileArgs) -> Result<(), Error> {
+    // Read the baseline first: a bad one should fail before minutes of measuring.
+    let baseline = match &a.baseline {
+        Some(path) => Some(
+            Report::from_json(&read_file(path)?)
+                .map_err(|e| Error::Invalid(format!("{}: {e}", path.display())))?,
+        ),
+        None => None,
+    };
+    let opts = stormsea::profile::Options {
+        repeat: a.repeat as usize,
+        terms: !a.no_terms,
+        trace: a.trace.is_some(),
+        heatmap: a.heatmap,
+    };
+    let load = || load_scene(&a.scene);
+    let (report, png, heat) =
+        stormsea::with_threads(a.scene.threads, || stormsea::profile::profile(&load, &opts))??;
+    print!("{}", report.table());
+    if let Some(base) = &baseline {
+        println!();
+        print!("{}", report.compare_table(base));
+    }
+    if let Some(path) = &a.json {
+        stormsea::output::write_atomic(path, report.to_json().as_bytes())?;
+    }
+    if let Some(path) = &a.trace {
+        stormsea::output::write_atomic(path, report.trace_json().as_bytes())?;
+    }
+    if let (Some(img), Some(path)) = (&heat, &a.out) {
+        stormsea::output::write_png(path, img)?;
+    }
+    if let Some(path) = &a.output {
+        stormsea::output::write_atomic(path, &png)?;
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(a) => run_render(a),
+        Command::Profile(a) => run_profile(a),
         Command::Scene { preset } => {
             print!("{}", preset.toml());
             Ok(())

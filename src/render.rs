@@ -3,9 +3,9 @@
 
 use crate::geometry::{lightning, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
 use crate::lane::Lane;
-use crate::output::{wireframe, WireLayer};
+use crate::output::{heatmap, wireframe, HeatKind, WireLayer};
 use crate::pipeline::VertexBuffer;
-use crate::pipeline::{self, timed, Counters, Draw, StageTimes};
+use crate::pipeline::{self, timed, Counters, Draw, Probe, StageTimes};
 use crate::scene::{CloudModel, Scene};
 use crate::shaders::background::{background, BackgroundUniforms};
 use crate::shaders::cloud::{
@@ -29,6 +29,27 @@ pub enum View {
     Shaded,
     /// Triangle edges over the background (the report's Enable_WF fallback).
     Wireframe,
+    /// Heat map of shading time per pixel.
+    Cost,
+    /// Heat map of fragments per sample (depth complexity).
+    Overdraw,
+    /// Heat map of the visible triangles' area, log scale.
+    TriangleSize,
+    /// NaN, infinite and negative shader output marked over the frame.
+    Nan,
+}
+
+impl View {
+    /// The heat map this view shows, if it is one.
+    pub fn heat(self) -> Option<HeatKind> {
+        match self {
+            View::Cost => Some(HeatKind::Cost),
+            View::Overdraw => Some(HeatKind::Overdraw),
+            View::TriangleSize => Some(HeatKind::TriangleSize),
+            View::Nan => Some(HeatKind::Nan),
+            View::Shaded | View::Wireframe => None,
+        }
+    }
 }
 
 /// Sizes and measurements of one rendered frame.
@@ -36,6 +57,9 @@ pub enum View {
 pub struct FrameStats {
     pub vertices: u64,
     pub triangles: u64,
+    /// Ocean vertices the vertex stage shaded (the rest of `counters.vertices_shaded` are
+    /// clouds' and the bolt's).
+    pub ocean_vertices_shaded: u64,
     pub counters: Counters,
     pub times: StageTimes,
 }
@@ -116,9 +140,14 @@ impl Geometry {
 
     /// The ocean's vertex stage.
     pub fn ocean_vertices(&self, scene: &Scene) -> VertexBuffer {
+        self.ocean_vertices_probed(scene, &Probe::off())
+    }
+
+    /// [`Geometry::ocean_vertices`], tracing its rows into `probe`.
+    pub fn ocean_vertices_probed(&self, scene: &Scene, probe: &Probe) -> VertexBuffer {
         let (lo, hi) = self.grid.extent();
         let u = OceanVertexUniforms::new(scene, self.camera.view, self.camera.proj, lo, hi);
-        ocean_vertex_stage(&u, &self.grid)
+        ocean_vertex_stage(&u, &self.grid, probe)
     }
 
     /// The clouds' vertex stage.
@@ -139,6 +168,7 @@ impl Geometry {
 }
 
 /// The fragment-stage uniforms of a scene.
+#[derive(Clone)]
 pub struct Shading {
     pub ocean: OceanFragmentUniforms,
     pub clouds: CloudFragmentUniforms,
@@ -218,19 +248,51 @@ pub fn render(scene: &Scene, view: View) -> Result<Rendered, Error> {
 
 /// [`render`] with culling chosen explicitly.
 pub fn render_with(scene: &Scene, view: View, culling: Culling) -> Result<Rendered, Error> {
+    render_probed(scene, view, culling, &Probe::off())
+}
+
+/// [`render_with`] under a profiler's probe (which collects pixel maps for the heat-map
+/// views whatever it was asked). The probe's maps are those of the displayed frame.
+pub fn render_probed(
+    scene: &Scene,
+    view: View,
+    culling: Culling,
+    probe: &Probe,
+) -> Result<Rendered, Error> {
     scene.validate()?;
+    let own;
+    let probe = if view.heat().is_some() && !probe.pixels {
+        own = Probe::new(probe.trace, true);
+        &own
+    } else {
+        probe
+    };
     let k = scene.frame.supersample;
-    if k == 1 {
-        return render_frame(scene, view, culling, 1.0);
+    let mut r = if k == 1 {
+        render_frame(scene, view, culling, 1.0, probe)?
+    } else {
+        // Supersampled: k times the size (same aspect, so the same camera), derivatives
+        // scaled back to a displayed pixel, then a k x k box filter.
+        let mut big = scene.clone();
+        big.frame.width *= k;
+        big.frame.height *= k;
+        big.frame.supersample = 1;
+        let mut r = render_frame(&big, view, culling, k as f32, probe)?;
+        r.image = timed(&mut r.stats.times, "downsample", || {
+            if let Some(m) = probe.take_maps() {
+                probe.set_maps(m.downsample(k));
+            }
+            downsample(&r.image, k)
+        });
+        r
+    };
+    if let Some(kind) = view.heat() {
+        let maps = probe.take_maps().expect("the probe collected pixel maps");
+        r.image = timed(&mut r.stats.times, "heat map", || {
+            heatmap(kind, &maps, &r.image)
+        });
+        probe.set_maps(maps);
     }
-    // Supersampled: k times the size (same aspect, so the same camera), derivatives scaled
-    // back to a displayed pixel, then a k x k box filter.
-    let mut big = scene.clone();
-    big.frame.width *= k;
-    big.frame.height *= k;
-    big.frame.supersample = 1;
-    let mut r = render_frame(&big, view, culling, k as f32)?;
-    r.image = timed(&mut r.stats.times, "downsample", || downsample(&r.image, k));
     Ok(r)
 }
 
@@ -263,106 +325,174 @@ pub fn downsample(img: &Image, k: u32) -> Image {
     }
 }
 
+/// A frame up to rasterization: geometry, vertex buffers (in window form unless for the
+/// wireframe) and the fragment-stage uniforms, with the stages' times and counts so far.
+pub struct Prepared {
+    pub geometry: Geometry,
+    pub ocean: VertexBuffer,
+    pub clouds: VertexBuffer,
+    pub bolt: VertexBuffer,
+    pub shading: Shading,
+    pub target: pipeline::Target,
+    pub counters: Counters,
+    pub times: StageTimes,
+}
+
+impl Prepared {
+    /// Stages "geometry", "vertex:ocean", "vertex:clouds" and (with `viewport`) "viewport"
+    /// of `scene` at its own size.
+    pub fn new(
+        scene: &Scene,
+        culling: Culling,
+        derivative_scale: f32,
+        viewport: bool,
+        probe: &Probe,
+    ) -> Self {
+        let (width, height) = (scene.frame.width, scene.frame.height);
+        let mut times = StageTimes::default();
+        let mut geo = timed(&mut times, "geometry", || {
+            Geometry::build_with(scene, culling)
+        });
+        let mut ocean = timed(&mut times, "vertex:ocean", || {
+            geo.ocean_vertices_probed(scene, probe)
+        });
+        geo.grid.release_heights();
+        let (mut clouds, mut bolt) = timed(&mut times, "vertex:clouds", || {
+            (geo.cloud_vertices(), geo.bolt_vertices())
+        });
+        let mut counters = Counters::default();
+        let stored = geo.grid.stored_count();
+        counters.vertices_culled = (geo.grid.vertex_count() - stored
+            + geo.clouds.scene_vertex_count()
+            - clouds.len()) as u64;
+        counters.vertices_shaded = (stored + clouds.len() + bolt.len()) as u64;
+        let shading = Shading::new(scene, &geo.camera);
+        if viewport {
+            timed(&mut times, "viewport", || {
+                for vb in [&mut ocean, &mut clouds, &mut bolt] {
+                    pipeline::vertex::viewport_transform(vb, width, height);
+                }
+            });
+        }
+        Prepared {
+            geometry: geo,
+            ocean,
+            clouds,
+            bolt,
+            shading,
+            target: pipeline::Target {
+                width,
+                height,
+                samples: scene.frame.samples,
+                derivative_scale,
+            },
+            counters,
+            times,
+        }
+    }
+
+    /// The frame's draws with the fragment stage of `shading` (the profiler passes copies
+    /// with terms switched off).
+    pub fn draws<'a>(&'a self, shading: &'a Shading) -> Vec<Draw<'a>> {
+        shading.draws(&self.geometry, &self.ocean, &self.bolt, &self.clouds)
+    }
+
+    /// The background colour of pixel `(x, y)`.
+    pub fn background(&self, _x: u32, y: u32) -> Vec3 {
+        background(&self.shading.background, y)
+    }
+
+    /// Scene vertex and triangle totals (before culling).
+    fn sizes(&self) -> (u64, u64) {
+        let (grid, clouds) = (&self.geometry.grid, &self.geometry.clouds);
+        (
+            (grid.vertex_count() + clouds.scene_vertex_count()) as u64,
+            (grid.triangle_count() + clouds.scene_triangle_count()) as u64,
+        )
+    }
+}
+
 /// One frame at the scene's own size; `derivative_scale` as [`pipeline::Target`].
 fn render_frame(
     scene: &Scene,
     view: View,
     culling: Culling,
     derivative_scale: f32,
+    probe: &Probe,
 ) -> Result<Rendered, Error> {
-    let (width, height) = (scene.frame.width, scene.frame.height);
-    let mut times = StageTimes::default();
-    let mut geo = timed(&mut times, "geometry", || {
-        Geometry::build_with(scene, culling)
-    });
-    let mut ocean_vb = timed(&mut times, "vertex:ocean", || geo.ocean_vertices(scene));
-    geo.grid.release_heights();
-    let mut cloud_vb = timed(&mut times, "vertex:clouds", || geo.cloud_vertices());
-    let mut bolt_vb = geo.bolt_vertices();
-    let mut counters = Counters::default();
-    let stored = geo.grid.stored_count();
-    counters.vertices_culled = (geo.grid.vertex_count() - stored + geo.clouds.scene_vertex_count()
-        - cloud_vb.len()) as u64;
-    counters.vertices_shaded = (stored + cloud_vb.len()) as u64;
-
-    let shading = Shading::new(scene, &geo.camera);
-    let bg = shading.background;
-    let (grid, clouds, n) = (&geo.grid, &geo.clouds, geo.grid.n);
-    let image = match view {
-        View::Shaded => {
-            timed(&mut times, "viewport", || {
-                pipeline::vertex::viewport_transform(&mut ocean_vb, width, height);
-                pipeline::vertex::viewport_transform(&mut cloud_vb, width, height);
-                pipeline::vertex::viewport_transform(&mut bolt_vb, width, height);
-            });
-            let draws = shading.draws(&geo, &ocean_vb, &bolt_vb, &cloud_vb);
-            let bgf = |_x: u32, y: u32| background(&bg, y);
-            let target = pipeline::Target {
-                width,
-                height,
-                samples: scene.frame.samples,
-                derivative_scale,
-            };
-            pipeline::draw_frame(&draws, &bgf, target, &mut counters, &mut times)
-        }
-        View::Wireframe => timed(&mut times, "wireframe", || {
-            let ocean_edges = |f: &mut dyn FnMut(u32, u32)| {
-                let at = |x, z| grid.index(x, z);
-                for z in 0..n {
-                    for x in 0..n {
-                        if x + 1 < n {
-                            f(at(x, z), at(x + 1, z));
-                        }
-                        if z + 1 < n {
-                            f(at(x, z), at(x, z + 1));
-                            if x + 1 < n {
-                                f(at(x + 1, z), at(x, z + 1));
-                            }
-                        }
-                    }
-                }
-            };
-            let cloud_edges = |f: &mut dyn FnMut(u32, u32)| {
-                for t in 0..clouds.triangle_count() {
-                    let [a, b, c] = clouds.triangle(t);
-                    f(a, b);
-                    f(b, c);
-                    f(c, a);
-                }
-            };
-            wireframe(
-                width,
-                height,
-                &|y| background(&bg, y),
-                &[
-                    WireLayer {
-                        clip: &ocean_vb.pos,
-                        edges: &ocean_edges,
-                        color: [100, 150, 200],
-                    },
-                    WireLayer {
-                        clip: &cloud_vb.pos,
-                        edges: &cloud_edges,
-                        color: [255, 255, 255],
-                    },
-                ],
-            )
-        }),
+    let wire = view == View::Wireframe;
+    let mut p = Prepared::new(scene, culling, derivative_scale, !wire, probe);
+    let (vertices, triangles) = p.sizes();
+    let ocean_vertices_shaded = p.geometry.grid.stored_count() as u64;
+    let (mut counters, mut times) = (p.counters, std::mem::take(&mut p.times));
+    let image = if wire {
+        timed(&mut times, "wireframe", || wireframe_view(&p))
+    } else {
+        let draws = p.draws(&p.shading);
+        let bgf = |x: u32, y: u32| p.background(x, y);
+        pipeline::draw_frame_probed(&draws, &bgf, p.target, &mut counters, &mut times, probe)
     };
     Ok(Rendered {
         image,
         stats: FrameStats {
-            vertices: (grid.vertex_count() + clouds.scene_vertex_count()) as u64,
-            triangles: (grid.triangle_count() + clouds.scene_triangle_count()) as u64,
+            vertices,
+            triangles,
+            ocean_vertices_shaded,
             counters,
             times,
         },
     })
 }
 
+/// The wireframe of a frame prepared without the viewport transform.
+fn wireframe_view(p: &Prepared) -> Image {
+    let (grid, clouds, n) = (&p.geometry.grid, &p.geometry.clouds, p.geometry.grid.n);
+    let ocean_edges = |f: &mut dyn FnMut(u32, u32)| {
+        let at = |x, z| grid.index(x, z);
+        for z in 0..n {
+            for x in 0..n {
+                if x + 1 < n {
+                    f(at(x, z), at(x + 1, z));
+                }
+                if z + 1 < n {
+                    f(at(x, z), at(x, z + 1));
+                    if x + 1 < n {
+                        f(at(x + 1, z), at(x, z + 1));
+                    }
+                }
+            }
+        }
+    };
+    let cloud_edges = |f: &mut dyn FnMut(u32, u32)| {
+        for t in 0..clouds.triangle_count() {
+            let [a, b, c] = clouds.triangle(t);
+            f(a, b);
+            f(b, c);
+            f(c, a);
+        }
+    };
+    wireframe(
+        p.target.width,
+        p.target.height,
+        &|y| background(&p.shading.background, y),
+        &[
+            WireLayer {
+                clip: &p.ocean.pos,
+                edges: &ocean_edges,
+                color: [100, 150, 200],
+            },
+            WireLayer {
+                clip: &p.clouds.pos,
+                edges: &cloud_edges,
+                color: [255, 255, 255],
+            },
+        ],
+    )
+}
+
 /// The ocean's vertex stage: each stored row span in groups of [`F8`] lanes (the last
 /// group repeats its final vertex in the spare lanes), then the NaN sentinel.
-fn ocean_vertex_stage(u: &OceanVertexUniforms, grid: &OceanGrid) -> VertexBuffer {
+fn ocean_vertex_stage(u: &OceanVertexUniforms, grid: &OceanGrid, probe: &Probe) -> VertexBuffer {
     let mut lens: Vec<usize> = grid.spans.iter().map(|s| s.len()).collect();
     lens.push(1);
     pipeline::vertex::run_rows(
@@ -370,6 +500,7 @@ fn ocean_vertex_stage(u: &OceanVertexUniforms, grid: &OceanGrid) -> VertexBuffer
         OceanVaryings::COUNT,
         RowNoise::default,
         |rows, z, clip, var| vertex_row(u, grid, rows, z, clip, var),
+        probe,
     )
 }
 

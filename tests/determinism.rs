@@ -41,7 +41,13 @@ fn counters_do_not_depend_on_threads() {
             .stats
             .counters
     };
-    assert_eq!(stats(1), stats(2));
+    // All but the depth-test rejections, which count what failed when tested, and so the
+    // order chunks ran in (documented on the field).
+    let (mut a, mut b) = (stats(1), stats(2));
+    assert!(a.depth_rejected > 0 && b.depth_rejected > 0);
+    a.depth_rejected = 0;
+    b.depth_rejected = 0;
+    assert_eq!(a, b);
 }
 
 #[test]

@@ -356,6 +356,7 @@ fn report_cloud_shader_terms_at_hand_computed_points() {
         alpha: [0.88, 0.98],
         edge: 0.7,
         flash: None,
+        off: stormsea::shaders::TermsOff::default(),
     };
     // One octave is ofNoise itself; more are the normalized weighted sum.
     let p = Vec3::new(0.3, 1.7, -2.2);

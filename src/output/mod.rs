@@ -1,7 +1,11 @@
-//! Output: PNG files (atomic) and views drawn over the frame, such as the wireframe.
+//! Output: PNG files (atomic) and views drawn from the frame: the wireframe, heat maps with
+//! their legends.
 
+pub mod heatmap;
+pub mod legend;
 pub mod png;
 pub mod wireframe;
 
+pub use heatmap::{heatmap, HeatKind};
 pub use png::{encode_png, write_atomic, write_png};
 pub use wireframe::{wireframe, WireLayer};

@@ -19,6 +19,7 @@
 
 use super::clip::{classify, Clipped};
 use super::draw::{padded, triangle_ref, Blend, ClippedTri, Cull, PrimRef, Prims};
+use super::probe::{classify_output, Probe, Span};
 use super::raster::{fan_pieces, for_each_pixel, set_up, SampleDeltas, VisBuffer};
 use super::resolve::to_unorm8;
 use super::setup::Setup;
@@ -29,6 +30,13 @@ use rayon::prelude::*;
 /// Rows per band.
 const BAND: u32 = 16;
 
+/// Per-pixel profiling maps the blended pass adds to: shading time in ns and output class
+/// (see [`PixelMaps`](super::probe::PixelMaps)).
+pub struct BlendMaps<'a> {
+    pub cost: &'a mut [f32],
+    pub class: &'a mut [u8],
+}
+
 /// Blends every [`Blend::Over`] draw into the per-sample `colors` (see
 /// [`shade`](super::shade::shade)). Clipped pieces join `prims.clipped`.
 pub fn blend(
@@ -37,6 +45,8 @@ pub fn blend(
     colors: &mut [[u8; 3]],
     derivative_scale: f32,
     c: &mut Counters,
+    probe: &Probe,
+    maps: Option<BlendMaps<'_>>,
 ) {
     if prims.draws.iter().all(|d| d.blend == Blend::Opaque) {
         return;
@@ -44,18 +54,40 @@ pub fn blend(
     let bands = bin_bands(prims, vis, c);
     let prims = &*prims;
     let n = vis.samples();
-    let rows = vis.width as usize * n * BAND as usize;
-    let counts: Vec<Counters> = colors
-        .par_chunks_mut(rows)
-        .zip(&bands)
-        .enumerate()
-        .map(|(b, (band, list))| {
-            let mut sh = Shader::new(derivative_scale);
-            blend_band(prims, vis, &mut sh, b as u32 * BAND, band, list)
-        })
-        .collect();
-    for k in &counts {
-        c.add(k);
+    let width = vis.width as usize;
+    let rows = width * n * BAND as usize;
+    let run = |b: usize, band: &mut [[u8; 3]], list: &Vec<PrimRef>, maps: Option<BlendMaps>| {
+        let t = std::time::Instant::now();
+        let mut sh = Shader::new(derivative_scale);
+        let y0 = b as u32 * BAND;
+        let k = blend_band(prims, vis, &mut sh, y0, band, list, maps);
+        let y1 = y0 + (band.len() / (width * n)) as u32;
+        let span = probe
+            .trace
+            .then(|| Span::since("blend band", t, Some([0, y0, vis.width, y1])));
+        (k, span)
+    };
+    let counts: Vec<(Counters, Option<Span>)> = match maps {
+        None => colors
+            .par_chunks_mut(rows)
+            .zip(&bands)
+            .enumerate()
+            .map(|(b, (band, list))| run(b, band, list, None))
+            .collect(),
+        Some(m) => colors
+            .par_chunks_mut(rows)
+            .zip(m.cost.par_chunks_mut(width * BAND as usize))
+            .zip(m.class.par_chunks_mut(width * BAND as usize))
+            .zip(&bands)
+            .enumerate()
+            .map(|(b, (((band, cost), class), list))| {
+                run(b, band, list, Some(BlendMaps { cost, class }))
+            })
+            .collect(),
+    };
+    for (k, span) in counts {
+        c.add(&k);
+        probe.record(span);
     }
 }
 
@@ -130,6 +162,7 @@ fn blend_band(
     y0: u32,
     colors: &mut [[u8; 3]],
     list: &[PrimRef],
+    mut maps: Option<BlendMaps<'_>>,
 ) -> Counters {
     let mut c = Counters::default();
     let n = vis.samples();
@@ -137,7 +170,10 @@ fn blend_band(
     let y1 = (y0 + BAND).min(vis.height) as i32 - 1;
     // Per sample of the band: accumulated colour and transmittance.
     let mut acc = vec![(glam::Vec3::ZERO, 1.0f32); colors.len()];
+    // With maps: the pixels (band-relative) the current triangle blended into.
+    let mut touched: Vec<usize> = Vec::new();
     for &r in list.iter().rev() {
+        let t = maps.is_some().then(std::time::Instant::now);
         let (_, pos, _) = prims.fetch(r);
         let s = Setup::with_samples(pos, vis.width, vis.height, &vis.pattern)
             .expect("a binned primitive sets up");
@@ -159,6 +195,9 @@ fn blend_band(
                 }
                 if s.inside(es) {
                     c.fragments += 1;
+                    if vis.counts.is_on() {
+                        vis.counts.add(pixel * n + j);
+                    }
                     let z = plane.depth(es);
                     if z < vis.get(pixel * n + j).0 {
                         mask |= 1 << j;
@@ -168,6 +207,11 @@ fn blend_band(
             }
             if mask != 0 {
                 let rgba = sh.shade(prims, vis, r, x as u32, py as u32, depth);
+                if let Some(m) = &mut maps {
+                    let p = local / n;
+                    m.class[p] |= classify_output(rgba);
+                    touched.push(p);
+                }
                 let a = rgba.w.clamp(0.0, 1.0);
                 let src = rgba.truncate().clamp(glam::Vec3::ZERO, glam::Vec3::ONE) * a;
                 for j in (0..n).filter(|j| mask & (1 << j) != 0) {
@@ -178,6 +222,16 @@ fn blend_band(
                 }
             }
         });
+        if let Some(m) = &mut maps {
+            // The triangle's time, spread over the pixels it blended into.
+            if let (false, Some(t)) = (touched.is_empty(), t) {
+                let per = t.elapsed().as_nanos() as f32 / touched.len() as f32;
+                for &p in &touched {
+                    m.cost[p] += per;
+                }
+                touched.clear();
+            }
+        }
     }
     for (dst, (col, t)) in colors.iter_mut().zip(&acc) {
         if *t < 1.0 {

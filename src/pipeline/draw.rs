@@ -58,6 +58,11 @@ pub struct Fragment<'a> {
 pub trait FragmentShader: Sync {
     fn shade(&self, frag: &Fragment) -> Vec3;
 
+    /// What the profiler calls this shader.
+    fn name(&self) -> &'static str {
+        "shader"
+    }
+
     /// RGB and alpha, for blended draws ([`Blend::Over`]); opaque by default.
     fn shade_rgba(&self, frag: &Fragment) -> Vec4 {
         self.shade(frag).extend(1.0)
@@ -151,6 +156,16 @@ impl<'a> Prims<'a> {
             draws,
             bases,
             clipped: Vec::new(),
+        }
+    }
+
+    /// Draw number of any reference but [`NONE`].
+    #[inline]
+    pub fn draw_of(&self, r: PrimRef) -> usize {
+        if is_clipped(r) {
+            self.clipped_tri(r).draw as usize
+        } else {
+            self.locate(r).0
         }
     }
 

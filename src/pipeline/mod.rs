@@ -16,6 +16,7 @@ pub mod bin;
 pub mod blend;
 pub mod clip;
 pub mod draw;
+pub mod probe;
 pub mod raster;
 pub mod resolve;
 pub mod setup;
@@ -24,8 +25,9 @@ pub mod stats;
 pub mod vertex;
 
 pub use draw::{Blend, Cull, Draw, Fragment, FragmentShader, Indices, PrimRef, Prims};
-pub use shade::Background;
-pub use stats::{timed, Counters, StageTimes};
+pub use probe::{PixelMaps, Probe, Span, Track};
+pub use shade::{Background, Only};
+pub use stats::{timed, Counters, Stage, StageTimes};
 pub use vertex::{VertexBuffer, MAX_VARYINGS};
 
 use crate::Image;
@@ -42,15 +44,24 @@ pub struct Target {
     pub derivative_scale: f32,
 }
 
-/// Rasterizes and shades `draws` over `background`: bin, raster, shade. Every
-/// draw's vertices must have been through [`vertex::viewport_transform`] for this size.
-pub fn draw_frame(
+/// What rasterization leaves for shading: the visibility buffer and the primitives it names.
+pub struct Rasterized {
+    pub vis: raster::VisBuffer,
+    /// First global triangle number of each draw.
+    pub bases: Vec<usize>,
+    /// Triangles clipping made, sorted by reference.
+    pub clipped: Vec<draw::ClippedTri>,
+}
+
+/// Bins and rasterizes `draws` (stages "bin" and "setup+raster"). Every draw's vertices must
+/// have been through [`vertex::viewport_transform`] for this size.
+pub fn raster_frame(
     draws: &[Draw<'_>],
-    background: Background<'_>,
     target: Target,
     counters: &mut Counters,
     times: &mut StageTimes,
-) -> Image {
+    probe: &Probe,
+) -> Rasterized {
     for d in draws {
         assert_eq!(
             d.vertices.code.len(),
@@ -58,33 +69,124 @@ pub fn draw_frame(
             "draw_frame needs vertex::viewport_transform run on every vertex buffer first"
         );
     }
-    let mut prims = Prims::new(draws);
+    let prims = Prims::new(draws);
     let chunks = timed(times, "bin", || bin::bin(draws));
     counters.chunks = chunks.len() as u64;
-    let (vis, out) = timed(times, "setup+raster", || {
-        let vis = raster::VisBuffer::new(target.width, target.height, target.samples);
-        let out = raster::raster(draws, &prims.bases, &chunks, &vis);
-        (vis, out)
-    });
-    counters.add(&out.counters);
-    prims.clipped = out.clipped;
-    let (mut colors, covered, invocations) = timed(times, "shade", || {
-        shade::shade(&prims, &vis, background, target.derivative_scale)
-    });
-    counters.pixels_shaded = covered;
-    counters.shader_invocations = invocations;
-    timed(times, "blend", || {
-        blend::blend(
-            &mut prims,
-            &vis,
-            &mut colors,
+    timed(times, "setup+raster", || {
+        let (w, h, n) = (target.width, target.height, target.samples);
+        let vis = raster::VisBuffer::with_counts(w, h, n, probe.pixels);
+        let out = raster::raster(draws, &prims.bases, &chunks, &vis, probe);
+        counters.add(&out.counters);
+        Rasterized {
+            vis,
+            bases: prims.bases,
+            clipped: out.clipped,
+        }
+    })
+}
+
+/// Shades a rasterized frame (stages "shade" and, with blended draws, "blend") into 8-bit
+/// colours per sample. `draws` must be the ones rasterized, though their shaders may differ
+/// (the profiler swaps shaders to time their terms). With `only` other than [`Only::All`]
+/// only those pixels are shaded and blended draws are skipped.
+// The stages' inputs and their two accounts (counters, times) as every stage takes them.
+#[allow(clippy::too_many_arguments)]
+pub fn shade_frame(
+    draws: &[Draw<'_>],
+    r: &Rasterized,
+    background: Background<'_>,
+    target: Target,
+    only: Only,
+    counters: &mut Counters,
+    times: &mut StageTimes,
+    probe: &Probe,
+) -> Vec<[u8; 3]> {
+    let mut prims = Prims {
+        draws,
+        bases: r.bases.clone(),
+        clipped: r.clipped.clone(),
+    };
+    let vis = &r.vis;
+    let shaded = timed(times, "shade", || {
+        shade::shade(
+            &prims,
+            vis,
+            background,
             target.derivative_scale,
-            counters,
+            only,
+            probe,
         )
     });
-    let samples = vis.samples();
-    drop(vis);
+    counters.pixels_shaded = shaded.covered;
+    counters.shader_invocations = shaded.invocations;
+    counters.tiles = shaded.tiles;
+    counters.background_pixels = shaded.background;
+    let mut colors = shaded.colors;
+    let mut maps = shaded.maps;
+    if only == Only::All {
+        timed(times, "blend", || {
+            let m = maps
+                .as_mut()
+                .map(|(cost, _, class)| blend::BlendMaps { cost, class });
+            blend::blend(
+                &mut prims,
+                vis,
+                &mut colors,
+                target.derivative_scale,
+                counters,
+                probe,
+                m,
+            )
+        });
+    }
+    if let Some((cost_ns, triangle_area, class)) = maps {
+        probe.set_maps(PixelMaps {
+            width: target.width,
+            height: target.height,
+            overdraw: vis.counts.per_pixel(vis.samples()),
+            cost_ns,
+            triangle_area,
+            class,
+        });
+    }
+    colors
+}
+
+/// Rasterizes and shades `draws` over `background`: bin, raster, shade, blend, resolve.
+/// Every draw's vertices must have been through [`vertex::viewport_transform`] for this size.
+pub fn draw_frame(
+    draws: &[Draw<'_>],
+    background: Background<'_>,
+    target: Target,
+    counters: &mut Counters,
+    times: &mut StageTimes,
+) -> Image {
+    draw_frame_probed(draws, background, target, counters, times, &Probe::off())
+}
+
+/// [`draw_frame`] with a profiler's probe.
+pub fn draw_frame_probed(
+    draws: &[Draw<'_>],
+    background: Background<'_>,
+    target: Target,
+    counters: &mut Counters,
+    times: &mut StageTimes,
+    probe: &Probe,
+) -> Image {
+    let r = raster_frame(draws, target, counters, times, probe);
+    let colors = shade_frame(
+        draws,
+        &r,
+        background,
+        target,
+        Only::All,
+        counters,
+        times,
+        probe,
+    );
+    let samples = r.vis.samples();
     timed(times, "resolve", || {
+        drop(r);
         resolve::resolve(colors, target.width, target.height, samples)
     })
 }

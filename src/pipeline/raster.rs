@@ -15,6 +15,7 @@
 use super::bin::Chunk;
 use super::clip::{classify, ClipVertex, Clipped};
 use super::draw::{padded, triangle_ref, ClippedTri, Cull, Draw, PrimRef, NONE, PIECE_BITS};
+use super::probe::{FragmentCounts, Probe, Span};
 use super::setup::{to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
 use rayon::prelude::*;
@@ -43,6 +44,8 @@ pub struct VisBuffer {
     pub height: u32,
     pub pattern: SamplePattern,
     cells: Vec<AtomicU64>,
+    /// Fragments per sample, when a probe asked for pixel maps (empty otherwise).
+    pub counts: FragmentCounts,
 }
 
 const CLEAR: u64 = ((0xbf80_0000u64) << 32) | NONE as u64; // ordered(1.0), NONE
@@ -50,6 +53,11 @@ const CLEAR: u64 = ((0xbf80_0000u64) << 32) | NONE as u64; // ordered(1.0), NONE
 impl VisBuffer {
     /// A cleared buffer with the standard pattern of `samples` per pixel.
     pub fn new(width: u32, height: u32, samples: u32) -> Self {
+        Self::with_counts(width, height, samples, false)
+    }
+
+    /// [`VisBuffer::new`], counting the fragments of every sample if `count`.
+    pub fn with_counts(width: u32, height: u32, samples: u32, count: bool) -> Self {
         let pattern = SamplePattern::standard(samples);
         let n = width as usize * height as usize * pattern.count();
         VisBuffer {
@@ -61,6 +69,11 @@ impl VisBuffer {
                 .into_par_iter()
                 .map(|_| AtomicU64::new(CLEAR))
                 .collect(),
+            counts: if count {
+                FragmentCounts::new(n)
+            } else {
+                FragmentCounts::default()
+            },
         }
     }
 
@@ -69,17 +82,21 @@ impl VisBuffer {
     }
 
     /// The depth test of one fragment at sample `i`: kept if nearer than what the sample
-    /// holds, or as near and submitted earlier.
+    /// holds, or as near and submitted earlier. Returns whether it passed when tested (a
+    /// nearer fragment may still replace it later).
     #[inline(always)]
-    pub fn test(&self, i: usize, z: f32, r: PrimRef) {
+    pub fn test(&self, i: usize, z: f32, r: PrimRef) -> bool {
         // NaN fails too, as the GPU's depth test would.
         if z.partial_cmp(&1.0) != Some(std::cmp::Ordering::Less) {
-            return;
+            return false;
         }
         let v = ((ordered(z) as u64) << 32) | r as u64;
         let cell = &self.cells[i];
         if v < cell.load(Relaxed) {
             cell.fetch_min(v, Relaxed);
+            true
+        } else {
+            false
         }
     }
 
@@ -96,47 +113,57 @@ pub struct RasterOut {
     /// The triangles made by clipping, sorted by reference.
     pub clipped: Vec<ClippedTri>,
     pub counters: Counters,
+    /// One per chunk, if the probe traces.
+    spans: Vec<Span>,
+}
+
+impl RasterOut {
+    fn new() -> Self {
+        RasterOut {
+            clipped: Vec::new(),
+            counters: Counters::default(),
+            spans: Vec::new(),
+        }
+    }
 }
 
 /// Rasterizes every chunk, in parallel. Chunks are split between threads in contiguous runs
 /// (rayon's halving), so threads work on distant parts of the stream and rarely write the
 /// same cache lines.
-pub fn raster(draws: &[Draw<'_>], bases: &[usize], chunks: &[Chunk], vis: &VisBuffer) -> RasterOut {
+pub fn raster(
+    draws: &[Draw<'_>],
+    bases: &[usize],
+    chunks: &[Chunk],
+    vis: &VisBuffer,
+    probe: &Probe,
+) -> RasterOut {
     let mut out = chunks
         .par_iter()
-        .fold(
-            || RasterOut {
-                clipped: Vec::new(),
-                counters: Counters::default(),
-            },
-            |mut o, ch| {
-                raster_chunk(
-                    draws,
-                    bases[ch.draw],
-                    ch,
-                    vis,
-                    &mut o.clipped,
-                    &mut o.counters,
-                );
-                o
-            },
-        )
-        .reduce(
-            || RasterOut {
-                clipped: Vec::new(),
-                counters: Counters::default(),
-            },
-            |mut a, mut b| {
-                a.clipped.append(&mut b.clipped);
-                a.counters.add(&b.counters);
-                a
-            },
-        );
+        .fold(RasterOut::new, |mut o, ch| {
+            let t = std::time::Instant::now();
+            let (clipped, c) = (&mut o.clipped, &mut o.counters);
+            if vis.counts.is_on() {
+                raster_chunk::<true>(draws, bases[ch.draw], ch, vis, clipped, c);
+            } else {
+                raster_chunk::<false>(draws, bases[ch.draw], ch, vis, clipped, c);
+            }
+            if probe.trace {
+                o.spans.push(Span::since("raster chunk", t, None));
+            }
+            o
+        })
+        .reduce(RasterOut::new, |mut a, mut b| {
+            a.clipped.append(&mut b.clipped);
+            a.counters.add(&b.counters);
+            a.spans.append(&mut b.spans);
+            a
+        });
     out.clipped.sort_unstable_by_key(|c| c.r);
+    probe.record(std::mem::take(&mut out.spans));
     out
 }
 
-fn raster_chunk(
+fn raster_chunk<const COUNT: bool>(
     draws: &[Draw<'_>],
     base: usize,
     ch: &Chunk,
@@ -150,14 +177,14 @@ fn raster_chunk(
         let batch = &mut batch[..(ch.end - b0).min(256)];
         draw.indices.fill(b0, batch);
         for (t, tri) in (b0..).zip(batch.iter()) {
-            raster_triangle(draw, ch.draw, *tri, triangle_ref(base + t), vis, clipped, c);
+            raster_triangle::<COUNT>(draw, ch.draw, *tri, triangle_ref(base + t), vis, clipped, c);
         }
     }
 }
 
 /// Classifies, clips, sets up and rasterizes triangle `r` (vertex indices `tri`).
 #[inline(always)]
-fn raster_triangle(
+fn raster_triangle<const COUNT: bool>(
     draw: &Draw<'_>,
     d: usize,
     tri: [u32; 3],
@@ -180,7 +207,7 @@ fn raster_triangle(
                 if draw.cull == Cull::Back && !s.front_facing() {
                     c.triangles_backface += 1;
                 } else {
-                    raster_setup(vis, &s, r, c);
+                    raster_setup::<COUNT>(vis, &s, r, c);
                 }
             }
         }
@@ -197,7 +224,7 @@ fn raster_triangle(
                         draw: d as u32,
                         v,
                     });
-                    raster_setup(vis, &s, rk, c);
+                    raster_setup::<COUNT>(vis, &s, rk, c);
                 }
             }
         }
@@ -205,11 +232,11 @@ fn raster_triangle(
 }
 
 #[inline(always)]
-fn raster_setup(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
+fn raster_setup<const COUNT: bool>(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     if vis.samples() == 1 {
-        rasterize(vis, s, r, c);
+        rasterize::<COUNT>(vis, s, r, c);
     } else {
-        rasterize_samples(vis, s, r, c);
+        rasterize_samples::<COUNT>(vis, s, r, c);
     }
 }
 
@@ -347,21 +374,26 @@ pub(super) fn for_each_pixel(
 }
 
 /// Every covered sample of the triangle, depth-tested: one sample per pixel at its centre.
+/// `COUNT`: also count fragments per sample (for the profiler's maps).
 #[inline]
-fn rasterize(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
+fn rasterize<const COUNT: bool>(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     let width = vis.width as usize;
     let plane = s.depth_plane();
     for_each_pixel(s, s.min_edge, s.min_y, s.max_y, |x, y, e| {
         debug_assert!(s.inside(e));
         c.fragments += 1;
-        vis.test(y as usize * width + x as usize, plane.depth(e), r);
+        let i = y as usize * width + x as usize;
+        c.depth_rejected += !vis.test(i, plane.depth(e), r) as u64;
+        if COUNT {
+            vis.counts.add(i);
+        }
     });
 }
 
 /// [`rasterize`] for several samples per pixel: each sample's edge values are the centre's
 /// plus a constant per sample and edge; pixels are visited where any sample may be inside.
 #[inline]
-fn rasterize_samples(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
+fn rasterize_samples<const COUNT: bool>(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     let n = vis.pattern.count();
     let width = vis.width as usize;
     let deltas = SampleDeltas::new(s, &vis.pattern);
@@ -371,7 +403,10 @@ fn rasterize_samples(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
         for (j, es) in deltas.samples(e).enumerate() {
             if s.inside(es) {
                 c.fragments += 1;
-                vis.test(cell + j, plane.depth(es), r);
+                c.depth_rejected += !vis.test(cell + j, plane.depth(es), r) as u64;
+                if COUNT {
+                    vis.counts.add(cell + j);
+                }
             }
         }
     });

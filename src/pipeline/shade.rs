@@ -7,6 +7,7 @@
 //! per sample as it is shaded (see [`to_unorm8`](super::resolve::to_unorm8)).
 
 use super::draw::{padded, Blend, Fragment, PrimRef, Prims, NONE};
+use super::probe::{classify_output, Probe, Span};
 use super::raster::VisBuffer;
 use super::resolve::to_unorm8;
 use super::setup::Setup;
@@ -32,40 +33,153 @@ pub(super) fn unorm(c: Vec3) -> [u8; 3] {
 /// The background: a colour for every pixel no primitive covers.
 pub type Background<'a> = &'a (dyn Fn(u32, u32) -> Vec3 + Sync);
 
-/// Shades every pixel (bands of rows in parallel) into 8-bit colours per sample (cell
-/// `pixel * samples + j`, as the visibility buffer); returns them with the number of pixels a
-/// primitive covers and the number of shader runs.
+/// Which pixels a shading pass runs shaders for (the profiler times each shader alone).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Only {
+    /// Every pixel: the frame.
+    All,
+    /// Only samples whose primitive belongs to draw `d`; other samples stay black.
+    Draw(usize),
+    /// Only samples no primitive covers.
+    Background,
+}
+
+impl Only {
+    #[inline]
+    fn wants(self, prims: &Prims<'_>, r: PrimRef) -> bool {
+        match self {
+            Only::All => true,
+            Only::Draw(d) => r != NONE && prims.draw_of(r) == d,
+            Only::Background => r == NONE,
+        }
+    }
+}
+
+/// What the opaque shading pass returns.
+pub struct Shaded {
+    /// 8-bit colour per sample (cell `pixel * samples + j`, as the visibility buffer).
+    pub colors: Vec<[u8; 3]>,
+    /// Pixels a primitive covers.
+    pub covered: u64,
+    /// Fragment shader runs.
+    pub invocations: u64,
+    /// Pixels with a sample no primitive covers (the background shader ran for them).
+    pub background: u64,
+    /// Blocks shaded.
+    pub tiles: u64,
+    /// With a probe asking for pixels: per pixel, the shading time in ns, the winning
+    /// triangle's area and the output class (see [`PixelMaps`](super::probe::PixelMaps)).
+    pub maps: Option<(Vec<f32>, Vec<f32>, Vec<u8>)>,
+}
+
+/// Per-band results, concatenated in band order.
+struct Band {
+    covered: u64,
+    invocations: u64,
+    background: u64,
+    tiles: u64,
+    spans: Vec<Span>,
+    cost: Vec<f32>,
+    area: Vec<f32>,
+    class: Vec<u8>,
+}
+
+/// Shades every pixel that `only` selects (bands of rows in parallel, blocks within a band).
 pub fn shade(
     prims: &Prims<'_>,
     vis: &VisBuffer,
     background: Background<'_>,
     derivative_scale: f32,
-) -> (Vec<[u8; 3]>, u64, u64) {
+    only: Only,
+    probe: &Probe,
+) -> Shaded {
     let (width, height) = (vis.width, vis.height);
     let n = vis.samples();
     let mut data = vec![[0u8; 3]; width as usize * height as usize * n];
     let stride = width as usize * n;
-    let (covered, invocations) = data
+    let bands: Vec<Band> = data
         .par_chunks_mut(stride * BLOCK as usize)
         .enumerate()
         .map(|(b, band)| {
+            let rows = band.len() / stride;
+            let px = if probe.pixels {
+                rows * width as usize
+            } else {
+                0
+            };
+            let mut out = Band {
+                covered: 0,
+                invocations: 0,
+                background: 0,
+                tiles: 0,
+                spans: Vec::new(),
+                cost: vec![0.0; px],
+                area: vec![0.0; px],
+                class: vec![0; px],
+            };
             // Block by block within the band: neighbouring pixels mostly fetch the same or
             // adjacent primitives, so blocks keep their vertices in cache (whole rows did not).
-            let mut count = (0, 0);
             for x0 in (0..width).step_by(BLOCK as usize) {
                 let x1 = (x0 + BLOCK).min(width);
+                let y0 = b as u32 * BLOCK;
+                let block_start = std::time::Instant::now();
                 for (j, row) in band.chunks_exact_mut(stride).enumerate() {
-                    let y = b as u32 * BLOCK + j as u32;
+                    let y = y0 + j as u32;
                     let span = &mut row[x0 as usize * n..x1 as usize * n];
                     let mut sh = Shader::new(derivative_scale);
-                    let (c, i) = shade_span(prims, vis, background, &mut sh, y, x0, span);
-                    count = (count.0 + c, count.1 + i);
+                    let t = probe.pixels.then(std::time::Instant::now);
+                    let maps = probe.pixels.then(|| {
+                        let at = j * width as usize + x0 as usize..j * width as usize + x1 as usize;
+                        (&mut out.area[at.clone()], &mut out.class[at])
+                    });
+                    let (c, i, bg) =
+                        shade_span(prims, vis, background, &mut sh, y, x0, span, only, maps);
+                    if let (Some(t), true) = (t, c > 0) {
+                        // The row's time, spread over the pixels a primitive covers.
+                        let per = t.elapsed().as_nanos() as f32 / c as f32;
+                        let at = j * width as usize;
+                        for k in x0 as usize..x1 as usize {
+                            if out.area[at + k] > 0.0 {
+                                out.cost[at + k] = per;
+                            }
+                        }
+                    }
+                    out.covered += c;
+                    out.invocations += i;
+                    out.background += bg;
+                }
+                out.tiles += 1;
+                if probe.trace {
+                    let tile = [x0, y0, x1, y0 + rows as u32];
+                    out.spans
+                        .push(Span::since("shade block", block_start, Some(tile)));
                 }
             }
-            count
+            out
         })
-        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-    (data, covered, invocations)
+        .collect();
+    let mut shaded = Shaded {
+        colors: Vec::new(),
+        covered: 0,
+        invocations: 0,
+        background: 0,
+        tiles: 0,
+        maps: probe.pixels.then(Default::default),
+    };
+    for b in bands {
+        shaded.covered += b.covered;
+        shaded.invocations += b.invocations;
+        shaded.background += b.background;
+        shaded.tiles += b.tiles;
+        probe.record(b.spans);
+        if let Some((cost, area, class)) = &mut shaded.maps {
+            cost.extend(b.cost);
+            area.extend(b.area);
+            class.extend(b.class);
+        }
+    }
+    shaded.colors = data;
+    shaded
 }
 
 fn interpolate(out: &mut [f32], w: [f32; 3], v: [&[f32]; 3]) {
@@ -78,8 +192,10 @@ fn interpolate(out: &mut [f32], w: [f32; 3], v: [&[f32]; 3]) {
 const BLOCK: u32 = 32;
 
 /// Shades the pixels `x0..` of row `y` whose samples `out` holds; returns how many have a
-/// covered sample, and the shader runs. Under multisampling the shader runs once per
+/// covered sample, the shader runs, and how many took the background somewhere. Under multisampling the shader runs once per
 /// primitive among a pixel's samples, and each sample takes its primitive's colour.
+/// `maps`: per pixel of the span, the winning triangle's area and the output class, to fill.
+#[allow(clippy::too_many_arguments)]
 fn shade_span(
     prims: &Prims<'_>,
     vis: &VisBuffer,
@@ -88,12 +204,14 @@ fn shade_span(
     y: u32,
     x0: u32,
     out: &mut [[u8; 3]],
-) -> (u64, u64) {
+    only: Only,
+    mut maps: Option<(&mut [f32], &mut [u8])>,
+) -> (u64, u64, u64) {
     let width = vis.width as usize;
     let n = vis.samples();
-    let mut covered = 0;
+    let (mut covered, mut bg) = (0, 0);
     let before = sh.invocations;
-    for (x, px) in (x0..).zip(out.chunks_exact_mut(n)) {
+    for (k, (x, px)) in (x0..).zip(out.chunks_exact_mut(n)).enumerate() {
         let pixel = y as usize * width + x as usize;
         let mut cells = [(0f32, NONE); 16];
         for (j, c) in cells[..n].iter_mut().enumerate() {
@@ -106,17 +224,27 @@ fn shade_span(
                 px[j] = px[k]; // this primitive is shaded already
                 continue;
             }
+            if only != Only::All && !only.wants(prims, r) {
+                continue;
+            }
             px[j] = if r == NONE {
+                bg += 1;
                 unorm(background(x, y))
             } else {
-                any = true;
                 let c = sh.shade(prims, vis, r, x, y, depth);
+                if let Some((area, class)) = &mut maps {
+                    if !any {
+                        area[k] = sh.area();
+                    }
+                    class[k] |= classify_output(c);
+                }
+                any = true;
                 unorm(c.truncate())
             };
         }
         covered += any as u64;
     }
-    (covered, sh.invocations - before)
+    (covered, sh.invocations - before, bg)
 }
 
 /// Runs fragment shaders, keeping the last primitive's setup while pixels share it.
@@ -134,6 +262,14 @@ impl Shader {
             invocations: 0,
             scale: derivative_scale,
         }
+    }
+
+    /// Area in pixels of the primitive shaded last (0 before any).
+    pub(super) fn area(&self) -> f32 {
+        self.cached.as_ref().map_or(0.0, |c| {
+            let one = super::setup::ONE as f64;
+            (c.setup.area as f64 / (2.0 * one * one)) as f32
+        })
     }
 
     /// The colour and alpha of primitive `r` at pixel `(x, y)`: varyings interpolated at

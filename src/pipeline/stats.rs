@@ -1,9 +1,10 @@
 //! Counters and stage times of one frame, filled in by the stages that own them.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-/// Event counts of one frame. Sums over chunks and rows, so exact for any thread count.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Event counts of one frame. Sums over chunks and rows, so exact for any thread count
+/// (all but [`Counters::depth_rejected`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Counters {
     pub vertices_shaded: u64,
     pub vertices_culled: u64,
@@ -19,7 +20,14 @@ pub struct Counters {
     pub chunks: u64,
     /// Samples that passed the edge test (each then depth-tested once).
     pub fragments: u64,
+    /// Opaque fragments that failed the depth test when tested. Unlike the other counts this
+    /// depends on the order chunks ran in (nearest first, split between threads).
+    pub depth_rejected: u64,
+    /// Shading tiles (blocks of pixels) of the opaque pass.
+    pub tiles: u64,
     pub pixels_shaded: u64,
+    /// Pixels the background shader ran for (a sample no primitive covers).
+    pub background_pixels: u64,
     /// Fragment shader runs: one per pixel per primitive covering any of its samples.
     pub shader_invocations: u64,
     /// Samples that blended draws wrote (passed coverage and depth).
@@ -39,32 +47,50 @@ impl Counters {
         self.triangles_set_up += o.triangles_set_up;
         self.chunks += o.chunks;
         self.fragments += o.fragments;
+        self.depth_rejected += o.depth_rejected;
+        self.tiles += o.tiles;
         self.pixels_shaded += o.pixels_shaded;
+        self.background_pixels += o.background_pixels;
         self.shader_invocations += o.shader_invocations;
         self.blended_samples += o.blended_samples;
     }
 }
 
-/// Wall time of each stage of one frame.
+/// One stage's wall time.
+#[derive(Clone, Copy, Debug)]
+pub struct Stage {
+    pub name: &'static str,
+    pub start: Instant,
+    pub time: Duration,
+}
+
+/// Wall time of each stage of one frame, in the order they ran.
 #[derive(Clone, Debug, Default)]
 pub struct StageTimes {
-    pub stages: Vec<(&'static str, Duration)>,
+    pub stages: Vec<Stage>,
 }
 
 impl StageTimes {
-    pub fn push(&mut self, name: &'static str, d: Duration) {
-        self.stages.push((name, d));
+    pub fn push(&mut self, name: &'static str, start: Instant, time: Duration) {
+        self.stages.push(Stage { name, start, time });
     }
 
     pub fn total(&self) -> Duration {
-        self.stages.iter().map(|s| s.1).sum()
+        self.stages.iter().map(|s| s.time).sum()
+    }
+
+    /// The time of the stage called `name` (summed if it ran more than once).
+    pub fn get(&self, name: &str) -> Option<Duration> {
+        let mut found = self.stages.iter().filter(|s| s.name == name).peekable();
+        found.peek()?;
+        Some(found.map(|s| s.time).sum())
     }
 }
 
 /// Times a closure and records it under `name`.
 pub fn timed<T>(times: &mut StageTimes, name: &'static str, f: impl FnOnce() -> T) -> T {
-    let t = std::time::Instant::now();
+    let t = Instant::now();
     let r = f();
-    times.push(name, t.elapsed());
+    times.push(name, t, t.elapsed());
     r
 }

@@ -6,6 +6,7 @@
 //! wholly outside the frustum); its clip position is stored as NaN and setup drops every
 //! triangle that uses it.
 
+use super::probe::{Probe, Span};
 use glam::Vec4;
 use rayon::prelude::*;
 
@@ -117,8 +118,15 @@ pub fn split_by_lens<T>(buf: &mut [T], lens: impl Iterator<Item = usize>) -> Vec
 /// Shades vertices in consecutive rows of the given lengths (the buffer holds their sum):
 /// the shader gets the row's number and its clip positions and varyings to fill, so it can
 /// shade several vertices at once. Rows run in parallel, each worker with its own `init()`
-/// state; a shader marks a culled vertex by writing a NaN clip position.
-pub fn run_rows<S, I, F>(lens: &[usize], stride: usize, init: I, shader: F) -> VertexBuffer
+/// state; a shader marks a culled vertex by writing a NaN clip position. A tracing probe
+/// gets one span per row.
+pub fn run_rows<S, I, F>(
+    lens: &[usize],
+    stride: usize,
+    init: I,
+    shader: F,
+    probe: &Probe,
+) -> VertexBuffer
 where
     I: Fn() -> S + Sync,
     F: Fn(&mut S, usize, &mut [Vec4], &mut [f32]) + Sync,
@@ -129,11 +137,18 @@ where
     let mut varyings = vec![0.0f32; count * stride];
     let c_rows = split_by_lens(&mut clip, lens.iter().copied());
     let v_rows = split_by_lens(&mut varyings, lens.iter().map(|&l| l * stride));
-    c_rows
+    let spans: Vec<Span> = c_rows
         .into_par_iter()
         .zip(v_rows)
         .enumerate()
-        .for_each_init(&init, |state, (r, (c, v))| shader(state, r, c, v));
+        .map_init(&init, |state, (r, (c, v))| {
+            let t = std::time::Instant::now();
+            shader(state, r, c, v);
+            probe.trace.then(|| Span::since("vertex row", t, None))
+        })
+        .flatten()
+        .collect();
+    probe.record(spans);
     VertexBuffer {
         pos: clip,
         varyings,

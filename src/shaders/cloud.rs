@@ -5,7 +5,7 @@
 //! with `R = reflect(-L, N)`. With [`LightSpace::World`] the light position is used
 //! untransformed against view-space fragments, the shipped code's bug.
 
-use super::reflect;
+use super::{reflect, TermsOff};
 use crate::pipeline::{Fragment, FragmentShader};
 use crate::scene::{LightSpace, Scene};
 use glam::{Mat3, Mat4, Vec3, Vec4};
@@ -62,7 +62,19 @@ pub struct CloudFragmentUniforms {
     pub ambient: f32,
     pub specular: f32,
     pub shininess: f32,
+    /// Terms switched off (bits of [`TERMS`]); none by default.
+    pub off: TermsOff,
 }
+
+/// The switchable terms of cloud_light.frag: name and bit of [`TermsOff`].
+pub const TERMS: &[(&str, u32)] = &[
+    ("ambient", AMBIENT),
+    ("diffuse", DIFFUSE),
+    ("specular", SPECULAR),
+];
+pub const AMBIENT: u32 = 1;
+pub const DIFFUSE: u32 = 2;
+pub const SPECULAR: u32 = 4;
 
 impl CloudFragmentUniforms {
     pub fn new(scene: &Scene, view: Mat4) -> Self {
@@ -78,6 +90,7 @@ impl CloudFragmentUniforms {
             ambient: c.ambient,
             specular: c.specular,
             shininess: c.shininess,
+            off: TermsOff::default(),
         }
     }
 }
@@ -95,10 +108,19 @@ pub fn cloud_terms(u: &CloudFragmentUniforms, v: &CloudVaryings) -> CloudTerms {
     let l = (u.light_pos - v.view_pos).normalize_or_zero();
     let view = (-v.view_pos).normalize_or_zero();
     let r = reflect(-l, n);
+    let off = u.off;
     CloudTerms {
-        ambient: u.ambient,
-        diffuse: n.dot(l).max(0.0),
-        specular: u.specular * view.dot(r).max(0.0).powf(u.shininess),
+        ambient: if off.on(AMBIENT) { u.ambient } else { 0.0 },
+        diffuse: if off.on(DIFFUSE) {
+            n.dot(l).max(0.0)
+        } else {
+            0.0
+        },
+        specular: if off.on(SPECULAR) {
+            u.specular * view.dot(r).max(0.0).powf(u.shininess)
+        } else {
+            0.0
+        },
     }
 }
 
@@ -109,6 +131,10 @@ pub fn cloud_fragment(u: &CloudFragmentUniforms, v: &CloudVaryings) -> Vec3 {
 }
 
 impl FragmentShader for CloudFragmentUniforms {
+    fn name(&self) -> &'static str {
+        "cloud_light.frag"
+    }
+
     fn shade(&self, f: &Fragment) -> Vec3 {
         cloud_fragment(self, &CloudVaryings::read(f.var))
     }

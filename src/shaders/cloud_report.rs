@@ -19,7 +19,7 @@
 
 use super::cloud::CloudVaryings;
 use super::lightning::Flash;
-use super::{mix3, smoothstep};
+use super::{mix3, smoothstep, TermsOff};
 use crate::noise::of_noise3;
 use crate::pipeline::{Fragment, FragmentShader};
 use crate::scene::Scene;
@@ -43,6 +43,29 @@ pub struct CloudReportUniforms {
     pub edge: f32,
     /// A lightning flash glowing inside its cloud, if any.
     pub flash: Option<Flash>,
+    /// Terms switched off (bits of [`TERMS`]); none by default.
+    pub off: TermsOff,
+}
+
+/// The switchable terms of the report's cloud shader: name and bit of [`TermsOff`].
+pub const TERMS: &[(&str, u32)] = &[
+    ("turbulence", TURBULENCE),
+    ("directional", DIRECTIONAL),
+    ("rim", RIM),
+    ("edge", EDGE),
+    ("glow", GLOW),
+];
+pub const TURBULENCE: u32 = 1;
+pub const DIRECTIONAL: u32 = 2;
+pub const RIM: u32 = 4;
+pub const EDGE: u32 = 8;
+pub const GLOW: u32 = 16;
+
+impl CloudReportUniforms {
+    /// Whether switching `bit` off can change this scene's image.
+    pub fn uses(&self, bit: u32) -> bool {
+        bit != GLOW || self.flash.is_some()
+    }
 }
 
 impl CloudReportUniforms {
@@ -62,6 +85,7 @@ impl CloudReportUniforms {
             alpha: r.alpha,
             edge: r.edge,
             flash: Flash::new(scene, view),
+            off: TermsOff::default(),
         }
     }
 }
@@ -101,24 +125,46 @@ pub fn cloud_report_terms(
     ddx_pos: Vec3,
     ddy_pos: Vec3,
 ) -> CloudReportTerms {
+    let off = u.off;
     let world = u.inv_view.transform_point3(v.view_pos);
-    let turb = turbulence(world * u.noise_scale, u.octaves);
+    // Off: a uniform turbulence of one half.
+    let turb = if off.on(TURBULENCE) {
+        turbulence(world * u.noise_scale, u.octaves)
+    } else {
+        0.5
+    };
     let density = smoothstep(u.density[0], u.density[1], turb);
     let to_eye = (-v.view_pos).normalize_or_zero();
-    // GLSL's dFdy runs up the window; ours runs down the rows: cross(dFdx, -ddy).
-    let mut n = ddx_pos.cross(-ddy_pos).normalize_or_zero();
-    if n.dot(to_eye) < 0.0 {
-        n = -n;
-    }
+    let directional = if off.on(DIRECTIONAL) {
+        // GLSL's dFdy runs up the window; ours runs down the rows: cross(dFdx, -ddy).
+        let mut n = ddx_pos.cross(-ddy_pos).normalize_or_zero();
+        if n.dot(to_eye) < 0.0 {
+            n = -n;
+        }
+        n.dot(u.light_dir).max(0.0)
+    } else {
+        0.0
+    };
     let ni = v.view_normal.normalize_or_zero();
     let facing = ni.dot(to_eye).max(0.0);
     CloudReportTerms {
         turbulence: turb,
         density,
-        directional: n.dot(u.light_dir).max(0.0),
-        rim: (1.0 - facing).powi(3),
-        edge: smoothstep(0.0, u.edge, facing),
-        glow: u.flash.map_or(Vec3::ZERO, |f| f.cloud_glow(world)),
+        directional,
+        rim: if off.on(RIM) {
+            (1.0 - facing).powi(3)
+        } else {
+            0.0
+        },
+        edge: if off.on(EDGE) {
+            smoothstep(0.0, u.edge, facing)
+        } else {
+            1.0
+        },
+        glow: match (u.flash, off.on(GLOW)) {
+            (Some(f), true) => f.cloud_glow(world),
+            _ => Vec3::ZERO,
+        },
     }
 }
 
@@ -135,6 +181,10 @@ pub fn cloud_report_fragment(u: &CloudReportUniforms, t: &CloudReportTerms) -> V
 }
 
 impl FragmentShader for CloudReportUniforms {
+    fn name(&self) -> &'static str {
+        "cloud (report C.5)"
+    }
+
     fn shade(&self, f: &Fragment) -> Vec3 {
         self.shade_rgba(f).truncate()
     }

@@ -53,11 +53,16 @@ impl Flash {
 }
 
 /// The bolt: emissive, its colour times the brightness, unlit.
+#[derive(Clone, Copy, Debug)]
 pub struct BoltShader {
     pub color: Vec3,
 }
 
 impl FragmentShader for BoltShader {
+    fn name(&self) -> &'static str {
+        "lightning bolt"
+    }
+
     fn shade(&self, _f: &Fragment) -> Vec3 {
         self.color
     }

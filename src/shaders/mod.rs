@@ -10,6 +10,20 @@ pub mod ocean_vertex;
 
 use glam::Vec3;
 
+/// Terms of a shader switched off, one bit each (the shader's `TERMS` list names them). The
+/// profiler prices a term by shading with it off; a term that is off costs nothing and
+/// contributes its neutral value (no light, no foam, no fog, ...). Empty by default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TermsOff(pub u32);
+
+impl TermsOff {
+    /// Whether term `bit` is switched on.
+    #[inline(always)]
+    pub fn on(self, bit: u32) -> bool {
+        self.0 & bit == 0
+    }
+}
+
 /// GLSL `mix` for scalars.
 #[inline]
 pub fn mix(a: f32, b: f32, t: f32) -> f32 {

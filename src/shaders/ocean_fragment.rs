@@ -5,7 +5,7 @@
 //! [`ocean_terms`] computes each term on its own, so tests and the profiler can look at
 //! them one by one; [`ocean_fragment`] combines them exactly as the GLSL does.
 
-use super::{mix, mix3, smoothstep};
+use super::{mix, mix3, smoothstep, TermsOff};
 use crate::noise::{fbm, HashMode, FRAGMENT_HASH};
 use crate::pipeline::{Fragment, FragmentShader};
 use crate::scene::{FoamModel, Scene, ShadingModel};
@@ -51,6 +51,43 @@ pub struct OceanFragmentUniforms {
     pub streaks: StreakUniforms,
     /// A lightning flash lighting the waves, if any.
     pub flash: Option<Flash>,
+    /// Terms switched off (bits of [`TERMS`]); none by default.
+    pub off: TermsOff,
+}
+
+/// The switchable terms of ocean.frag: name and bit of [`TermsOff`].
+pub const TERMS: &[(&str, u32)] = &[
+    ("diffuse", DIFFUSE),
+    ("specular", SPECULAR),
+    ("fresnel", FRESNEL),
+    ("depth colour", DEPTH_COLOUR),
+    ("crest foam", CREST_FOAM),
+    ("steepness foam", STEEPNESS_FOAM),
+    ("streak foam", STREAK_FOAM),
+    ("fog", FOG),
+    ("flash", FLASH),
+];
+pub const DIFFUSE: u32 = 1;
+pub const SPECULAR: u32 = 2;
+pub const FRESNEL: u32 = 4;
+pub const DEPTH_COLOUR: u32 = 8;
+pub const CREST_FOAM: u32 = 16;
+pub const STEEPNESS_FOAM: u32 = 32;
+pub const STREAK_FOAM: u32 = 64;
+pub const FOG: u32 = 128;
+pub const FLASH: u32 = 256;
+
+impl OceanFragmentUniforms {
+    /// Whether switching `bit` off can change this scene's image (terms of a foam model
+    /// or a flash the scene does not use cannot).
+    pub fn uses(&self, bit: u32) -> bool {
+        match bit {
+            CREST_FOAM | STEEPNESS_FOAM => self.foam_model == FoamModel::Shipped,
+            STREAK_FOAM => self.foam_model == FoamModel::Streaks,
+            FLASH => self.flash.is_some(),
+            _ => true,
+        }
+    }
 }
 
 /// Uniforms of the streaky foam.
@@ -99,6 +136,7 @@ impl OceanFragmentUniforms {
             fog_scale: g.scale,
             fog_max: g.max,
             time: scene.time,
+            off: TermsOff::default(),
             hash: scene.noise.hash,
             foam_model: f.model,
             flash: Flash::new(scene, view),
@@ -155,17 +193,30 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
         ShadingModel::Report => 1.0 - smoothstep(u.distance[0], u.distance[1], dist),
     };
 
+    let off = u.off;
     let ambient = u.ambient * u.light_color * df;
-    let diffuse = n.dot(l).max(0.0) * u.light_color;
-    let specular = u.specular * n.dot(h).max(0.0).powf(u.shininess) * u.light_color * df;
-    let fresnel = mix(
-        u.fresnel[0],
-        u.fresnel[1],
-        (1.0 - n.dot(view).max(0.0)).powi(4),
-    ) * df;
+    let diffuse = if off.on(DIFFUSE) {
+        n.dot(l).max(0.0) * u.light_color
+    } else {
+        Vec3::ZERO
+    };
+    let specular = if off.on(SPECULAR) {
+        u.specular * n.dot(h).max(0.0).powf(u.shininess) * u.light_color * df
+    } else {
+        Vec3::ZERO
+    };
+    let fresnel = if off.on(FRESNEL) {
+        mix(
+            u.fresnel[0],
+            u.fresnel[1],
+            (1.0 - n.dot(view).max(0.0)).powi(4),
+        ) * df
+    } else {
+        0.0
+    };
 
     let (mut flash_diffuse, mut flash_specular) = (Vec3::ZERO, Vec3::ZERO);
-    if let Some(f) = &u.flash {
+    if let (Some(f), true) = (&u.flash, off.on(FLASH)) {
         // Lit like the main light, by the flash's own direction and falloff.
         let (c, lf) = f.sea_light(pos);
         let hf = (lf + view).normalize_or_zero();
@@ -173,8 +224,12 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
         flash_specular = u.specular * n.dot(hf).max(0.0).powf(u.shininess) * c;
     }
 
-    let depth_factor = ((v.wave_height + 25.0) / 50.0).clamp(0.0, 1.0);
-    let mut water = mix3(u.deep, u.shallow, depth_factor);
+    let mut water = if off.on(DEPTH_COLOUR) {
+        let depth_factor = ((v.wave_height + 25.0) / 50.0).clamp(0.0, 1.0);
+        mix3(u.deep, u.shallow, depth_factor)
+    } else {
+        u.deep
+    };
     if u.model == ShadingModel::Report {
         water = mix3(water, u.fog_color, u.far_mute * (1.0 - df));
     }
@@ -182,8 +237,10 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
     let mut crest_foam = 0.0;
     let mut streaks = 0.0;
     if u.foam_model == FoamModel::Streaks {
-        streaks = streak_foam(&u.streaks, u.hash, u.time, v);
-    } else if v.wave_height > u.crest_height {
+        if off.on(STREAK_FOAM) {
+            streaks = streak_foam(&u.streaks, u.hash, u.time, v);
+        }
+    } else if v.wave_height > u.crest_height && off.on(CREST_FOAM) {
         let p = Vec2::new(pos.x, pos.z) * u.noise_scale + Vec2::splat(u.noise_speed * u.time);
         crest_foam = (v.wave_height - u.crest_height) / u.crest_range
             * fbm(u.hash, FRAGMENT_HASH, p)
@@ -191,11 +248,18 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
     }
     let steepness = 0.5 * dh.length();
     let mut foam = crest_foam.max(streaks);
-    if u.foam_model == FoamModel::Shipped && steepness > u.steepness_threshold {
+    if u.foam_model == FoamModel::Shipped
+        && steepness > u.steepness_threshold
+        && off.on(STEEPNESS_FOAM)
+    {
         foam = foam.max((steepness - u.steepness_threshold) * u.steepness_gain);
     }
     let foam = foam.clamp(0.0, u.foam_max);
-    let fog = (dist * u.fog_density * u.fog_scale).clamp(0.0, u.fog_max);
+    let fog = if off.on(FOG) {
+        (dist * u.fog_density * u.fog_scale).clamp(0.0, u.fog_max)
+    } else {
+        0.0
+    };
     OceanTerms {
         ambient,
         diffuse,
@@ -252,6 +316,10 @@ pub fn ocean_fragment(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) ->
 }
 
 impl FragmentShader for OceanFragmentUniforms {
+    fn name(&self) -> &'static str {
+        "ocean.frag"
+    }
+
     fn shade(&self, f: &Fragment) -> Vec3 {
         let v = OceanVaryings::read(f.var);
         ocean_fragment(self, &v, Vec2::new(f.ddx[6], f.ddy[6]))
