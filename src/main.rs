@@ -156,25 +156,9 @@ fn run_render(a: RenderArgs) -> Result<(), Error> {
         }
         eprintln!("{:<14} {:>7.1}", "encode", encode.as_secs_f64() * 1e3);
         eprintln!("{:<14} {:>7.1}", "total", total.as_secs_f64() * 1e3);
-        let c = &s.counters;
-        eprintln!(
-            "vertices: {} shaded, {} culled\n\
-             triangles: {} in, {} culled, {} clipped, {} degenerate, {} cover no sample, {} set up\n\
-             binning: {} chunks\n\
-             samples: {} fragments, {} pixels covered ({:.1} fragments each), {} shader runs",
-            c.vertices_shaded,
-            c.vertices_culled,
-            c.triangles_in,
-            c.triangles_culled,
-            c.triangles_clipped,
-            c.triangles_degenerate,
-            c.triangles_no_sample,
-            c.triangles_set_up,
-            c.chunks,
-            c.fragments,
-            c.pixels_shaded,
-            c.fragments as f64 / c.pixels_shaded.max(1) as f64,
-            c.shader_invocations
+        eprint!(
+            "counters\n{}",
+            stormsea::profile::counters_text(&s.counters)
         );
     }
     eprintln!(

@@ -63,6 +63,13 @@ impl Timing {
     }
 }
 
+/// One end-to-end run's wall time and the sum of its stages' times.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunTotal {
+    pub total_ms: f64,
+    pub stages_ms: f64,
+}
+
 /// One stage of the end-to-end runs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StageRow {
@@ -146,6 +153,8 @@ pub struct Report {
     /// Sum of the stage medians (stages run one after another, so this is close to the
     /// total's median; the difference is untimed glue).
     pub stage_sum_ms: f64,
+    /// Per run: its total and the sum of its stage times, in ms.
+    pub run_totals: Vec<RunTotal>,
     pub stages: Vec<StageRow>,
     /// Counters of the last run.
     pub counters: Counters,
@@ -215,12 +224,17 @@ pub fn profile(
 ) -> Result<(Report, Vec<u8>, Option<Image>), Error> {
     let repeat = opts.repeat.max(1);
     let mut totals = Vec::new();
+    let mut run_totals = Vec::new();
     let mut stage_runs: Vec<(&'static str, Vec<Duration>)> = Vec::new();
     let mut last = None;
     for k in 0..repeat {
         let probe = Probe::new(opts.trace && k + 1 == repeat, false);
         let (scene, frame, png, total, t0) = run_once(load, View::Shaded, &probe)?;
         totals.push(total);
+        run_totals.push(RunTotal {
+            total_ms: total.as_secs_f64() * 1e3,
+            stages_ms: frame.stats.times.total().as_secs_f64() * 1e3,
+        });
         for st in &frame.stats.times.stages {
             match stage_runs.iter_mut().find(|(n, _)| *n == st.name) {
                 Some((_, v)) => v.push(st.time),
@@ -288,6 +302,7 @@ pub fn profile(
         runs: repeat,
         total,
         stage_sum_ms: stages.iter().map(|s| s.time.median_ms).sum(),
+        run_totals,
         stages,
         counters: c,
         derived,
@@ -635,40 +650,8 @@ impl Report {
             self.stage_sum_ms,
             100.0 * self.stage_sum_ms / t.median_ms.max(f64::MIN_POSITIVE)
         );
-        let c = &self.counters;
-        let d = &self.derived;
-        let _ = writeln!(
-            o,
-            "\ncounters (last run)\n  \
-             vertices      {} shaded, {} culled\n  \
-             triangles     {} in, {} culled (outside), {} clipped, {} back-facing, {} degenerate, \
-             {} cover no sample, {} set up\n  \
-             binning       {} chunks, {} shading tiles\n  \
-             fragments     {} ({:.2} per covered pixel), {} failed the depth test ({:.1} %)\n  \
-             pixels        {} covered, {} shader runs ({:.3} per covered pixel), {} background, \
-             {} blended samples\n  \
-             quads         not used (derivatives from each triangle's plane)",
-            c.vertices_shaded,
-            c.vertices_culled,
-            c.triangles_in,
-            c.triangles_culled,
-            c.triangles_clipped,
-            c.triangles_backface,
-            c.triangles_degenerate,
-            c.triangles_no_sample,
-            c.triangles_set_up,
-            c.chunks,
-            c.tiles,
-            c.fragments,
-            d.fragments_per_covered_pixel,
-            c.depth_rejected,
-            d.depth_reject_share * 100.0,
-            c.pixels_shaded,
-            c.shader_invocations,
-            d.shader_runs_per_covered_pixel,
-            c.background_pixels,
-            c.blended_samples
-        );
+        o.push_str("\ncounters (last run)\n");
+        o.push_str(&counters_text(&self.counters));
         let _ = writeln!(
             o,
             "\nshaders, each alone (median of {} on one rasterized frame)",
@@ -754,6 +737,41 @@ impl Report {
         }
         o
     }
+}
+
+/// The counters as indented lines of text (the profile table's, `render --stats`'s).
+pub fn counters_text(c: &Counters) -> String {
+    let covered = c.pixels_shaded.max(1) as f64;
+    format!(
+        "  vertices      {} shaded, {} culled\n  \
+         triangles     {} in, {} culled (outside), {} clipped, {} back-facing, {} degenerate, \
+         {} cover no sample, {} set up\n  \
+         binning       {} chunks, {} shading tiles\n  \
+         fragments     {} ({:.2} per covered pixel), {} failed the depth test ({:.1} %)\n  \
+         pixels        {} covered, {} shader runs ({:.3} per covered pixel), {} background, \
+         {} blended samples\n  \
+         quads         not used (derivatives from each triangle's plane)\n",
+        c.vertices_shaded,
+        c.vertices_culled,
+        c.triangles_in,
+        c.triangles_culled,
+        c.triangles_clipped,
+        c.triangles_backface,
+        c.triangles_degenerate,
+        c.triangles_no_sample,
+        c.triangles_set_up,
+        c.chunks,
+        c.tiles,
+        c.fragments,
+        c.fragments as f64 / covered,
+        c.depth_rejected,
+        100.0 * c.depth_rejected as f64 / c.fragments.max(1) as f64,
+        c.pixels_shaded,
+        c.shader_invocations,
+        c.shader_invocations as f64 / covered,
+        c.background_pixels,
+        c.blended_samples
+    )
 }
 
 /// The pixel maps of one frame of `scene` (for tests and tools that want the numbers

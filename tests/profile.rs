@@ -376,15 +376,15 @@ fn report_json_has_every_documented_field_and_reads_back() {
 #[test]
 fn stage_times_add_up_to_the_total() {
     let r = profiled(&small(Preset::Original, 128), 2, 3);
-    let ratio = r.stage_sum_ms / r.total.median_ms;
-    assert!(
-        (0.9..=1.1).contains(&ratio),
-        "stages {} ms of {} ms",
-        r.stage_sum_ms,
-        r.total.median_ms
-    );
-    let share: f64 = r.stages.iter().map(|s| s.share).sum();
-    assert!((0.85..=1.15).contains(&share), "shares add to {share}");
+    // Run by run: the stages run one after another and every piece of work is in one.
+    assert_eq!(r.run_totals.len(), 3);
+    for run in &r.run_totals {
+        let ratio = run.stages_ms / run.total_ms;
+        assert!((0.9..=1.0).contains(&ratio), "stages {run:?}");
+    }
+    for s in &r.stages {
+        assert!((0.0..=1.0).contains(&s.share), "{s:?}");
+    }
     assert_eq!(r.runs, 3);
     for s in &r.stages {
         assert!(
