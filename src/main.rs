@@ -21,6 +21,8 @@ enum Command {
     Render(RenderArgs),
     /// Measure what each stage, shader and shader term costs.
     Profile(ProfileArgs),
+    /// Say how a test image differs from a reference (FLIP, PSNR, SSIM); exit 1 past a gate.
+    Compare(CompareArgs),
     /// Print a preset as a complete, commented scene file.
     Scene {
         /// Which preset.
@@ -73,6 +75,32 @@ struct ProfileArgs {
     /// Also write the last run's frame to this PNG.
     #[arg(short, long)]
     output: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The reference image (PNG 8 or 16 bit, JPEG, BMP, TGA, TIFF, WebP, PNM, QOI).
+    reference: PathBuf,
+    /// The image to judge against it.
+    test: PathBuf,
+    /// Write the metrics as JSON to FILE (`-`: standard output, instead of the summary).
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write the FLIP error map (magma, with a colour bar).
+    #[arg(long, value_name = "FILE")]
+    diff: Option<PathBuf>,
+    /// Write reference | difference | test side by side, labelled.
+    #[arg(long, value_name = "FILE")]
+    panel: Option<PathBuf>,
+    /// Exit 1 if the mean FLIP error exceeds this.
+    #[arg(long, value_name = "X")]
+    max_mean: Option<f64>,
+    /// Exit 1 if the 99th percentile of the FLIP error exceeds this.
+    #[arg(long, value_name = "Y")]
+    max_p99: Option<f64>,
+    /// Scale the test image to the reference's size instead of refusing a mismatch.
+    #[arg(long)]
+    resize: bool,
 }
 
 /// Which scene, at which size and time, on how many threads.
@@ -218,11 +246,67 @@ fn run_profile(a: ProfileArgs) -> Result<(), Error> {
     Ok(())
 }
 
+/// Compares; `Ok(false)` when a gate failed (the reason is printed).
+fn run_compare(a: CompareArgs) -> Result<bool, Error> {
+    use stormsea::compare;
+    for (name, v) in [("--max-mean", a.max_mean), ("--max-p99", a.max_p99)] {
+        if let Some(v) = v {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(Error::Invalid(format!("{name} must be in 0..=1, got {v}")));
+            }
+        }
+    }
+    let reference = compare::load(&a.reference)?;
+    let mut test = compare::load(&a.test)?;
+    if a.resize && (test.width, test.height) != (reference.width, reference.height) {
+        test = compare::resize(&test, reference.width, reference.height);
+    }
+    let (c, map) = compare::compare(&reference, &test)?;
+    match &a.json {
+        Some(p) if p.as_os_str() == "-" => {
+            println!("{}", serde_json::to_string_pretty(&c).expect("serializes"))
+        }
+        Some(p) => {
+            let json = serde_json::to_string_pretty(&c).expect("serializes");
+            stormsea::output::write_atomic(p, json.as_bytes())?;
+            print!("{}", c.text());
+        }
+        None => print!("{}", c.text()),
+    }
+    if let Some(p) = &a.diff {
+        let img = compare::diff_image(&map, c.width, c.height, &c.flip);
+        stormsea::output::write_png(p, &img)?;
+    }
+    if let Some(p) = &a.panel {
+        stormsea::output::write_png(p, &compare::panel(&reference, &test, &map, &c.flip))?;
+    }
+    let mut ok = true;
+    if let Some(x) = a.max_mean.filter(|&x| c.flip.mean > x) {
+        eprintln!(
+            "stormsea: compare: FLIP mean {:.5} exceeds --max-mean {x}",
+            c.flip.mean
+        );
+        ok = false;
+    }
+    if let Some(y) = a.max_p99.filter(|&y| c.flip.p99 > y) {
+        eprintln!(
+            "stormsea: compare: FLIP p99 {:.5} exceeds --max-p99 {y}",
+            c.flip.p99
+        );
+        ok = false;
+    }
+    Ok(ok)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(a) => run_render(a),
         Command::Profile(a) => run_profile(a),
+        Command::Compare(a) => match run_compare(a) {
+            Ok(false) => return ExitCode::from(1),
+            r => r.map(|_| ()),
+        },
         Command::Scene { preset } => {
             print!("{}", preset.toml());
             Ok(())

@@ -24,6 +24,20 @@ pub const INFERNO: ColorMap = ColorMap(&[
     [252, 255, 164],
 ]);
 
+/// Matplotlib's "magma" at 9 evenly spaced points (FLIP's error colour map): black through
+/// purple and red to pale yellow.
+pub const MAGMA: ColorMap = ColorMap(&[
+    [0, 0, 4],
+    [28, 16, 68],
+    [79, 18, 123],
+    [129, 37, 129],
+    [181, 54, 122],
+    [229, 80, 100],
+    [251, 135, 97],
+    [254, 194, 135],
+    [252, 253, 191],
+]);
+
 impl ColorMap {
     /// The colour at `t` in `[0, 1]` (clamped; NaN as 0), linear between anchors.
     pub fn at(self, t: f32) -> [u8; 3] {
@@ -175,8 +189,10 @@ mod tests {
         assert_eq!(INFERNO.at(0.125), [31, 12, 72]);
         // Luminance rises along the map.
         let lum = |c: [u8; 3]| 0.2126 * c[0] as f32 + 0.7152 * c[1] as f32 + 0.0722 * c[2] as f32;
-        for i in 0..16 {
-            assert!(lum(INFERNO.at(i as f32 / 16.0)) < lum(INFERNO.at((i + 1) as f32 / 16.0)));
+        for map in [INFERNO, MAGMA] {
+            for i in 0..16 {
+                assert!(lum(map.at(i as f32 / 16.0)) < lum(map.at((i + 1) as f32 / 16.0)));
+            }
         }
     }
 
