@@ -22,6 +22,8 @@
 pub mod compare;
 pub mod error;
 pub mod geometry;
+#[cfg(feature = "gpu")]
+pub mod gpu;
 pub mod lane;
 pub mod math;
 pub mod noise;

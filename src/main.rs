@@ -45,6 +45,16 @@ struct RenderArgs {
     /// Print per-stage times and counters.
     #[arg(long)]
     stats: bool,
+    /// Which renderer: this CPU rasterizer, or the GPU path through wgpu (needs the `gpu`
+    /// cargo feature).
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: Backend,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Backend {
+    Cpu,
+    Gpu,
 }
 
 #[derive(Args)]
@@ -167,9 +177,46 @@ fn load_scene(a: &SceneArgs) -> Result<Scene, Error> {
     }
 }
 
+#[cfg(feature = "gpu")]
+fn run_render_gpu(a: &RenderArgs, scene: &Scene) -> Result<(), Error> {
+    let start = std::time::Instant::now();
+    if a.view != View::Shaded {
+        return Err(Error::Invalid(
+            "--backend gpu draws the shaded view only".into(),
+        ));
+    }
+    let frame = stormsea::gpu::render(scene)?;
+    stormsea::output::write_png(&a.output, &frame.image)?;
+    if a.stats {
+        eprintln!("stage              ms");
+        for (name, d) in &frame.times {
+            eprintln!("{name:<14} {:>7.1}", d.as_secs_f64() * 1e3);
+        }
+    }
+    eprintln!(
+        "stormsea: gpu backend on {}: {}x{}, {:.2} s -> {}",
+        frame.adapter,
+        frame.image.width,
+        frame.image.height,
+        start.elapsed().as_secs_f64(),
+        a.output.display()
+    );
+    Ok(())
+}
+
+#[cfg(not(feature = "gpu"))]
+fn run_render_gpu(_a: &RenderArgs, _scene: &Scene) -> Result<(), Error> {
+    Err(Error::Invalid(
+        "this stormsea was built without the gpu backend: build with `--features gpu`".into(),
+    ))
+}
+
 fn run_render(a: RenderArgs) -> Result<(), Error> {
     let start = std::time::Instant::now();
     let scene = load_scene(&a.scene)?;
+    if a.backend == Backend::Gpu {
+        return stormsea::with_threads(a.scene.threads, || run_render_gpu(&a, &scene))?;
+    }
     let frame = stormsea::with_threads(a.scene.threads, || stormsea::render(&scene, a.view))??;
     let t = std::time::Instant::now();
     let png = stormsea::output::encode_png(&frame.image)?;
