@@ -156,6 +156,10 @@ pub struct Report {
     /// Per run: its total and the sum of its stage times, in ms.
     pub run_totals: Vec<RunTotal>,
     pub stages: Vec<StageRow>,
+    /// The `setup+raster` stage's classify, clip and set-up work timed alone (a pass that
+    /// rasterizes nothing), on one frame, over the shading runs; the rest of the stage is
+    /// rasterization (edge walking, depth tests).
+    pub setup_alone: Timing,
     /// Counters of the last run.
     pub counters: Counters,
     pub derived: Derived,
@@ -270,7 +274,7 @@ pub fn profile(
     };
     let trace = trace_spans(&frame.stats.times, &spans, t0);
 
-    let (shaders, shading_all_on, terms) = shading_costs(&scene, repeat, opts.terms);
+    let (shaders, shading_all_on, terms, setup_alone) = shading_costs(&scene, repeat, opts.terms);
 
     let heat = match opts.heatmap {
         Some(kind) => {
@@ -304,6 +308,7 @@ pub fn profile(
         stage_sum_ms: stages.iter().map(|s| s.time.median_ms).sum(),
         run_totals,
         stages,
+        setup_alone,
         counters: c,
         derived,
         shaders,
@@ -378,7 +383,7 @@ fn shade_once(
     (d, c, times)
 }
 
-type ShadingCosts = (Vec<ShaderRow>, Timing, Vec<TermRow>);
+type ShadingCosts = (Vec<ShaderRow>, Timing, Vec<TermRow>, Timing);
 
 /// Per-shader and per-term shading costs on one rasterized frame of `scene` (at the size it
 /// renders at, supersampling included).
@@ -392,6 +397,17 @@ fn shading_costs(scene: &Scene, repeat: usize, with_terms: bool) -> ShadingCosts
     let (mut c, mut times) = (Counters::default(), StageTimes::default());
     let draws = p.draws(&p.shading);
     let r = pipeline::raster_frame(&draws, p.target, &mut c, &mut times, &Probe::off());
+    // Setup alone, on the same chunks and buffer shape.
+    let chunks = pipeline::bin::bin(&draws);
+    let setup_runs: Vec<Duration> = (0..repeat)
+        .map(|_| {
+            let t = Instant::now();
+            std::hint::black_box(pipeline::raster::setup_only(
+                &draws, &r.bases, &chunks, &r.vis,
+            ));
+            t.elapsed()
+        })
+        .collect();
     let names: Vec<(&'static str, pipeline::Blend)> =
         draws.iter().map(|d| (d.shader.name(), d.blend)).collect();
     drop(draws);
@@ -546,7 +562,7 @@ fn shading_costs(scene: &Scene, repeat: usize, with_terms: bool) -> ShadingCosts
             }
         })
         .collect();
-    (shaders, on, terms)
+    (shaders, on, terms, Timing::of(&setup_runs))
 }
 
 impl Report {
@@ -637,6 +653,15 @@ impl Report {
                 s.time.max_ms,
                 s.share * 100.0
             );
+            if s.name == "setup+raster" {
+                let sa = &self.setup_alone;
+                let _ = writeln!(
+                    o,
+                    "  of which setup{:>10.1}{:>9.1}{:>9.1}           classify, clip, set up, \
+                     timed alone; the rest is rasterization",
+                    sa.median_ms, sa.min_ms, sa.max_ms
+                );
+            }
         }
         let t = &self.total;
         let _ = writeln!(

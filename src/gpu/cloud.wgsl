@@ -18,14 +18,6 @@ fn vs_cloud(@location(0) p: vec3<f32>, @location(1) normal: vec3<f32>) -> CloudO
     return out;
 }
 
-fn unit_or_zero(v: vec3<f32>) -> vec3<f32> {
-    let l = length(v);
-    if (l > 0.0) {
-        return v / l;
-    }
-    return vec3<f32>(0.0);
-}
-
 @fragment
 fn fs_cloud_phong(v: CloudOut) -> @location(0) vec4<f32> {
     let light_pos = u.v[62].xyz;

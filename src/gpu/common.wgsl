@@ -14,6 +14,15 @@ fn mat3_at(i: i32) -> mat3x3<f32> {
     return mat3x3<f32>(u.v[i].xyz, u.v[i + 1].xyz, u.v[i + 2].xyz);
 }
 
+// glam's normalize_or_zero.
+fn unit_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let l = length(v);
+    if (l > 0.0) {
+        return v / l;
+    }
+    return vec3<f32>(0.0);
+}
+
 fn smoothstep_(e0: f32, e1: f32, x: f32) -> f32 {
     // GLSL's smoothstep, with a step at e0 when e0 == e1 (as src/shaders/mod.rs).
     if (e1 <= e0) {

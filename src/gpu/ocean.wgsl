@@ -69,17 +69,9 @@ fn gl_to_wgpu(c: vec4<f32>) -> vec4<f32> {
     return vec4<f32>(c.x, c.y, (c.z + c.w) * 0.5, c.w);
 }
 
-fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
-    let l = length(v);
-    if (l > 0.0) {
-        return v / l;
-    }
-    return vec3<f32>(0.0);
-}
-
 fn streak_foam(v: OceanOut) -> f32 {
     let inv_view = mat4_at(11);
-    let n = normalize_or_zero(mat3x3<f32>(inv_view[0].xyz, inv_view[1].xyz, inv_view[2].xyz) * v.view_normal);
+    let n = unit_or_zero(mat3x3<f32>(inv_view[0].xyz, inv_view[1].xyz, inv_view[2].xyz) * v.view_normal);
     let world = (inv_view * vec4<f32>(v.view_pos, 1.0)).xyz;
     let st0 = u.v[59];
     let st1 = u.v[60];
@@ -121,10 +113,10 @@ fn fs_ocean(v: OceanOut) -> @location(0) vec4<f32> {
     let fog_k = u.v[58];
 
     let pos = v.view_pos;
-    let n = normalize_or_zero(v.view_normal);
-    let view = normalize_or_zero(-pos);
-    let l = normalize_or_zero(light_pos - pos);
-    let h = normalize_or_zero(l + view);
+    let n = unit_or_zero(v.view_normal);
+    let view = unit_or_zero(-pos);
+    let l = unit_or_zero(light_pos - pos);
+    let h = unit_or_zero(l + view);
     let dist = length(pos);
     var df = 1.0;
     if (report) {

@@ -77,6 +77,19 @@ fn ticks(lo: f32, hi: f32, f: impl Fn(f32) -> String) -> Vec<(f32, String)> {
         .collect()
 }
 
+/// `pic` with a legend of the colour bar over `[lo, hi]`, ticks labelled by `f`.
+fn with_bar(pic: &Image, title: &str, lo: f32, hi: f32, f: impl Fn(f32) -> String) -> Image {
+    let t = ticks(lo, hi, f);
+    with_legend(
+        pic,
+        title,
+        &Key::Bar {
+            map: INFERNO,
+            ticks: &t,
+        },
+    )
+}
+
 /// The heat map `kind` of `maps`; `shaded` (the frame itself, same size) is the backdrop
 /// of the NaN view.
 pub fn heatmap(kind: HeatKind, maps: &PixelMaps, shaded: &Image) -> Image {
@@ -98,15 +111,7 @@ pub fn heatmap(kind: HeatKind, maps: &PixelMaps, shaded: &Image) -> Image {
             let title = format!(
                 "shading cost per pixel, ns (sum {total_ms:.1} ms of thread time; grey: background)"
             );
-            let t = ticks(0.0, hi, label);
-            with_legend(
-                &pic,
-                &title,
-                &Key::Bar {
-                    map: INFERNO,
-                    ticks: &t,
-                },
-            )
+            with_bar(&pic, &title, 0.0, hi, label)
         }
         HeatKind::Overdraw => {
             let hi = quantile(maps.overdraw.iter().copied(), 0.999).max(1.0);
@@ -114,15 +119,7 @@ pub fn heatmap(kind: HeatKind, maps: &PixelMaps, shaded: &Image) -> Image {
                 / maps.overdraw.len().max(1) as f64;
             let pic = false_colour(w, h, maps.overdraw.iter().map(|&v| Some(v)), 0.0, hi, bg);
             let title = format!("overdraw: fragments per sample (mean {mean:.2})");
-            let t = ticks(0.0, hi, label);
-            with_legend(
-                &pic,
-                &title,
-                &Key::Bar {
-                    map: INFERNO,
-                    ticks: &t,
-                },
-            )
+            with_bar(&pic, &title, 0.0, hi, label)
         }
         HeatKind::TriangleSize => {
             // log10 of the area, 1/100 pixel to 10^4 pixels.
@@ -137,18 +134,8 @@ pub fn heatmap(kind: HeatKind, maps: &PixelMaps, shaded: &Image) -> Image {
                 hi,
                 bg,
             );
-            let t = ticks(lo, hi, |v| {
-                let a = 10f32.powf(v);
-                label(a)
-            });
-            with_legend(
-                &pic,
-                "visible triangle area, pixels (log scale; grey: none)",
-                &Key::Bar {
-                    map: INFERNO,
-                    ticks: &t,
-                },
-            )
+            let title = "visible triangle area, pixels (log scale; grey: none)";
+            with_bar(&pic, title, lo, hi, |v| label(10f32.powf(v)))
         }
         HeatKind::Nan => {
             let count = |bit: u8| maps.class.iter().filter(|&&c| c & bit != 0).count();

@@ -143,9 +143,9 @@ pub fn raster(
             let t = std::time::Instant::now();
             let (clipped, c) = (&mut o.clipped, &mut o.counters);
             if vis.counts.is_on() {
-                raster_chunk::<true>(draws, bases[ch.draw], ch, vis, clipped, c);
+                raster_chunk::<true, true>(draws, bases[ch.draw], ch, vis, clipped, c);
             } else {
-                raster_chunk::<false>(draws, bases[ch.draw], ch, vis, clipped, c);
+                raster_chunk::<false, true>(draws, bases[ch.draw], ch, vis, clipped, c);
             }
             if probe.trace {
                 o.spans.push(Span::since("raster chunk", t, None));
@@ -163,7 +163,30 @@ pub fn raster(
     out
 }
 
-fn raster_chunk<const COUNT: bool>(
+/// Classifies, clips and sets up every chunk's triangles in parallel, as [`raster`] does, but
+/// rasterizes nothing: what the profiler times to split `setup+raster`. Returns the counters
+/// (no fragments).
+pub fn setup_only(
+    draws: &[Draw<'_>],
+    bases: &[usize],
+    chunks: &[Chunk],
+    vis: &VisBuffer,
+) -> Counters {
+    chunks
+        .par_iter()
+        .fold(RasterOut::new, |mut o, ch| {
+            let (clipped, c) = (&mut o.clipped, &mut o.counters);
+            raster_chunk::<false, false>(draws, bases[ch.draw], ch, vis, clipped, c);
+            o
+        })
+        .map(|o| o.counters)
+        .reduce(Counters::default, |mut a, b| {
+            a.add(&b);
+            a
+        })
+}
+
+fn raster_chunk<const COUNT: bool, const RASTER: bool>(
     draws: &[Draw<'_>],
     base: usize,
     ch: &Chunk,
@@ -177,14 +200,22 @@ fn raster_chunk<const COUNT: bool>(
         let batch = &mut batch[..(ch.end - b0).min(256)];
         draw.indices.fill(b0, batch);
         for (t, tri) in (b0..).zip(batch.iter()) {
-            raster_triangle::<COUNT>(draw, ch.draw, *tri, triangle_ref(base + t), vis, clipped, c);
+            raster_triangle::<COUNT, RASTER>(
+                draw,
+                ch.draw,
+                *tri,
+                triangle_ref(base + t),
+                vis,
+                clipped,
+                c,
+            );
         }
     }
 }
 
 /// Classifies, clips, sets up and rasterizes triangle `r` (vertex indices `tri`).
 #[inline(always)]
-fn raster_triangle<const COUNT: bool>(
+fn raster_triangle<const COUNT: bool, const RASTER: bool>(
     draw: &Draw<'_>,
     d: usize,
     tri: [u32; 3],
@@ -207,7 +238,7 @@ fn raster_triangle<const COUNT: bool>(
                 if draw.cull == Cull::Back && !s.front_facing() {
                     c.triangles_backface += 1;
                 } else {
-                    raster_setup::<COUNT>(vis, &s, r, c);
+                    raster_setup::<COUNT, RASTER>(vis, &s, r, c);
                 }
             }
         }
@@ -224,7 +255,7 @@ fn raster_triangle<const COUNT: bool>(
                         draw: d as u32,
                         v,
                     });
-                    raster_setup::<COUNT>(vis, &s, rk, c);
+                    raster_setup::<COUNT, RASTER>(vis, &s, rk, c);
                 }
             }
         }
@@ -232,7 +263,18 @@ fn raster_triangle<const COUNT: bool>(
 }
 
 #[inline(always)]
-fn raster_setup<const COUNT: bool>(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
+fn raster_setup<const COUNT: bool, const RASTER: bool>(
+    vis: &VisBuffer,
+    s: &Setup,
+    r: PrimRef,
+    c: &mut Counters,
+) {
+    if !RASTER {
+        // Setup only (the profiler's split of the stage): keep the setup from being
+        // optimized away.
+        std::hint::black_box(s);
+        return;
+    }
     if vis.samples() == 1 {
         rasterize::<COUNT>(vis, s, r, c);
     } else {
