@@ -10,8 +10,12 @@
 //! scene (TOML, presets) ──> geometry (ocean grid + stage 1, clouds, camera, culling blocks)
 //!   ──> vertex stage (shaders::ocean_vertex, shaders::cloud) ──> binning (chunks)
 //!   ──> clip/setup + rasterization (one visibility buffer) ──> fragment shading
-//!   (shaders::*) ──> resolve (RGB8) ──> output (PNG, wireframe)
+//!   (shaders::*) ──> resolve (RGB8) ──> output (PNG, wireframe, heat maps)
 //! ```
+//!
+//! Beside the pipeline: [`profile`] (stage, shader and term costs, traces, pixel maps through
+//! a [`pipeline::Probe`]), [`compare`] (FLIP, PSNR, SSIM between two images) and, with the
+//! `gpu` feature, `gpu` (the same scene drawn by WGSL ports of the shaders through wgpu).
 //!
 //! ```no_run
 //! let scene = stormsea::Preset::Storm.scene();
