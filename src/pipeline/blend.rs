@@ -13,9 +13,11 @@
 //! further back can change the sample by under a quarter of a level, so those fragments are
 //! not shaded at all: with nearly opaque layers only the first few of a pile cost anything.
 //!
-//! Triangles are binned into bands of rows (one list per band, in submission order); bands run
-//! in parallel, each taking its list in reverse, so the result is the same for any thread
-//! count.
+//! Triangles are classified and set up in parallel runs and binned into bands of 8 rows (one
+//! list per band, filled run by run, so in submission order); bands run in parallel, each
+//! taking its list in reverse, so the result is the same for any thread count. (16-row
+//! bands left one worker idle for the last heavy band: 8 rows took 6 % less time on the
+//! default scene, 4 rows more.)
 
 use super::clip::{classify, Clipped};
 use super::draw::{padded, triangle_ref, Blend, ClippedTri, Cull, PrimRef, Prims};
@@ -28,7 +30,7 @@ use super::stats::Counters;
 use rayon::prelude::*;
 
 /// Rows per band.
-const BAND: u32 = 16;
+const BAND: u32 = 8;
 
 /// Per-pixel profiling maps the blended pass adds to: shading time in ns and output class
 /// (see [`PixelMaps`](super::probe::PixelMaps)).
@@ -94,60 +96,103 @@ pub fn blend(
 /// Classifies, clips and sets up the blended draws' triangles in submission order, and lists
 /// each under every band its pixel bounds touch.
 fn bin_bands(prims: &mut Prims<'_>, vis: &VisBuffer, c: &mut Counters) -> Vec<Vec<PrimRef>> {
-    let (width, height) = (vis.width, vis.height);
-    let mut bands = vec![Vec::new(); height.div_ceil(BAND) as usize];
-    let mut clipped = Vec::new();
+    let mut bands = vec![Vec::new(); vis.height.div_ceil(BAND) as usize];
     let draws = prims.draws;
+    let bases = &prims.bases;
+    // Runs of triangles are classified and set up in parallel; each returns its kept
+    // primitives with their band ranges in submission order, and the lists are then filled
+    // run by run, so every band's list stays in submission order.
+    let mut runs = Vec::new();
     for (d, draw) in draws.iter().enumerate() {
-        if draw.blend == Blend::Opaque {
-            continue;
+        if draw.blend != Blend::Opaque {
+            let n = draw.indices.triangle_count();
+            runs.extend((0..n).step_by(RUN).map(|t0| (d, t0, (t0 + RUN).min(n))));
         }
-        let vb = draw.vertices;
-        let mut push = |s: &Setup, r: PrimRef, c: &mut Counters| {
-            if draw.cull == Cull::Back && !s.front_facing() {
-                c.triangles_backface += 1;
-                return false;
-            }
-            for band in
-                &mut bands[(s.min_y as u32 / BAND) as usize..=(s.max_y as u32 / BAND) as usize]
-            {
+    }
+    let binned: Vec<Binned> = runs
+        .par_iter()
+        .map(|&(d, t0, t1)| bin_run(draws, bases, d, t0..t1, vis))
+        .collect();
+    for b in binned {
+        c.add(&b.counters);
+        for (r, lo, hi) in b.kept {
+            for band in &mut bands[lo as usize..=hi as usize] {
                 band.push(r);
             }
-            true
-        };
-        for t in 0..draw.indices.triangle_count() {
-            c.triangles_in += 1;
-            let r = triangle_ref(prims.bases[d] + t);
-            let idx = draw.indices.triangle(t).map(|i| i as usize);
-            let codes = idx.map(|i| vb.code[i]);
-            let clip = || idx.map(|i| vb.clip_position(i, width, height));
-            match classify(codes, clip, || idx.map(|i| padded(vb.varyings(i)))) {
-                Clipped::Culled => c.triangles_culled += 1,
-                Clipped::Inside => {
-                    if let Some(s) = set_up(idx.map(|i| vb.pos[i]), vis, c) {
-                        push(&s, r, c);
-                    }
+        }
+        prims.clipped.extend(b.clipped);
+    }
+    prims.clipped.sort_unstable_by_key(|c| c.r);
+    bands
+}
+
+/// Triangles per run of [`bin_bands`].
+const RUN: usize = 4096;
+
+/// What one run of triangles leaves for binning.
+struct Binned {
+    /// Kept primitives with their first and last band.
+    kept: Vec<(PrimRef, u32, u32)>,
+    clipped: Vec<ClippedTri>,
+    counters: Counters,
+}
+
+/// Classifies, clips and sets up triangles `ts` of blended draw `d`.
+fn bin_run(
+    draws: &[super::draw::Draw<'_>],
+    bases: &[usize],
+    d: usize,
+    ts: std::ops::Range<usize>,
+    vis: &VisBuffer,
+) -> Binned {
+    let (width, height) = (vis.width, vis.height);
+    let draw = &draws[d];
+    let vb = draw.vertices;
+    let mut out = Binned {
+        kept: Vec::new(),
+        clipped: Vec::new(),
+        counters: Counters::default(),
+    };
+    let c = &mut out.counters;
+    let kept = &mut out.kept;
+    let mut keep = |s: &Setup, r: PrimRef, c: &mut Counters| {
+        if draw.cull == Cull::Back && !s.front_facing() {
+            c.triangles_backface += 1;
+            return false;
+        }
+        kept.push((r, s.min_y as u32 / BAND, s.max_y as u32 / BAND));
+        true
+    };
+    for t in ts {
+        c.triangles_in += 1;
+        let r = triangle_ref(bases[d] + t);
+        let idx = draw.indices.triangle(t).map(|i| i as usize);
+        let codes = idx.map(|i| vb.code[i]);
+        let clip = || idx.map(|i| vb.clip_position(i, width, height));
+        match classify(codes, clip, || idx.map(|i| padded(vb.varyings(i)))) {
+            Clipped::Culled => c.triangles_culled += 1,
+            Clipped::Inside => {
+                if let Some(s) = set_up(idx.map(|i| vb.pos[i]), vis, c) {
+                    keep(&s, r, c);
                 }
-                Clipped::Polygon(fan) => {
-                    c.triangles_clipped += 1;
-                    for (rk, v) in fan_pieces(&fan, r, width, height) {
-                        if let Some(s) = set_up(v.map(|cv| cv.pos), vis, c) {
-                            if push(&s, rk, c) {
-                                clipped.push(ClippedTri {
-                                    r: rk,
-                                    draw: d as u32,
-                                    v,
-                                });
-                            }
+            }
+            Clipped::Polygon(fan) => {
+                c.triangles_clipped += 1;
+                for (rk, v) in fan_pieces(&fan, r, width, height) {
+                    if let Some(s) = set_up(v.map(|cv| cv.pos), vis, c) {
+                        if keep(&s, rk, c) {
+                            out.clipped.push(ClippedTri {
+                                r: rk,
+                                draw: d as u32,
+                                v,
+                            });
                         }
                     }
                 }
             }
         }
     }
-    prims.clipped.extend(clipped);
-    prims.clipped.sort_unstable_by_key(|c| c.r);
-    bands
+    out
 }
 
 /// Transmittance below which further-back fragments are skipped.
