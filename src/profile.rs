@@ -455,42 +455,39 @@ fn shading_costs(scene: &Scene, repeat: usize, with_terms: bool) -> ShadingCosts
         },
     )];
     if with_terms {
-        for &(term, bit) in ocean_fragment::TERMS {
-            if p.shading.ocean.uses(bit) {
-                let mut s = p.shading.clone();
-                s.ocean.off.0 |= bit;
-                let v = Variant {
-                    shading: s,
-                    only: Only::All,
-                };
-                variants.push(("ocean.frag".into(), term.into(), v));
-            }
-        }
-        match p.shading.cloud_model {
-            CloudModel::Phong => {
-                for &(term, bit) in cloud::TERMS {
-                    let mut s = p.shading.clone();
-                    s.clouds.off.0 |= bit;
+        // One variant per term the scene uses: a copy of the uniforms with that bit off.
+        let sh = &p.shading;
+        let mut add =
+            |name: &str,
+             terms: &[(&str, u32)],
+             uses: &dyn Fn(u32) -> bool,
+             off: fn(&mut Shading) -> &mut crate::shaders::TermsOff| {
+                for &(term, bit) in terms.iter().filter(|t| uses(t.1)) {
+                    let mut s = sh.clone();
+                    off(&mut s).0 |= bit;
                     let v = Variant {
                         shading: s,
                         only: Only::All,
                     };
-                    variants.push(("cloud_light.frag".into(), term.into(), v));
+                    variants.push((name.into(), term.into(), v));
                 }
-            }
-            CloudModel::Report => {
-                for &(term, bit) in cloud_report::TERMS {
-                    if p.shading.clouds_report.uses(bit) {
-                        let mut s = p.shading.clone();
-                        s.clouds_report.off.0 |= bit;
-                        let v = Variant {
-                            shading: s,
-                            only: Only::All,
-                        };
-                        variants.push(("cloud (report C.5)".into(), term.into(), v));
-                    }
-                }
-            }
+            };
+        add(
+            "ocean.frag",
+            ocean_fragment::TERMS,
+            &|bit| sh.ocean.uses(bit),
+            |s| &mut s.ocean.off,
+        );
+        match sh.cloud_model {
+            CloudModel::Phong => add("cloud_light.frag", cloud::TERMS, &|_| true, |s| {
+                &mut s.clouds.off
+            }),
+            CloudModel::Report => add(
+                "cloud (report C.5)",
+                cloud_report::TERMS,
+                &|bit| sh.clouds_report.uses(bit),
+                |s| &mut s.clouds_report.off,
+            ),
         }
     }
 
@@ -701,8 +698,15 @@ impl Report {
             let _ = writeln!(
                 o,
                 "\nshader terms: all-on shading minus shading with the term off, paired run by \
-                 run\n(all on: {:.1} ms median, {:.1}-{:.1}; +- is half the spread of the pairs)",
-                a.median_ms, a.min_ms, a.max_ms
+                 run\n(all on: {:.1} ms median, {:.1}-{:.1}; +- is half the spread of the pairs{})",
+                a.median_ms,
+                a.min_ms,
+                a.max_ms,
+                if self.runs < 2 {
+                    "; one run: no noise estimate, use --repeat"
+                } else {
+                    ""
+                }
             );
             for t in &self.terms {
                 let _ = writeln!(
