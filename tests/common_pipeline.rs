@@ -4,7 +4,7 @@
 
 use glam::{Vec3, Vec4};
 use stormsea::pipeline::{
-    self, Counters, Draw, Fragment, FragmentShader, StageTimes, VertexBuffer,
+    self, Counters, Draw, Fragment, FragmentShader, Probe, StageTimes, VertexBuffer,
 };
 use stormsea::Image;
 
@@ -41,6 +41,30 @@ pub fn draw_samples(
     h: u32,
     samples: u32,
 ) -> (Image, Counters) {
+    draw_with(
+        clip,
+        varyings,
+        tris,
+        w,
+        h,
+        samples,
+        &VaryingColor,
+        &Probe::off(),
+    )
+}
+
+/// [`draw_samples`] with any shader, under a profiler's probe.
+#[allow(clippy::too_many_arguments)]
+pub fn draw_with(
+    clip: Vec<Vec4>,
+    varyings: Vec<[f32; 3]>,
+    tris: Vec<[u32; 3]>,
+    w: u32,
+    h: u32,
+    samples: u32,
+    shader: &dyn FragmentShader,
+    probe: &Probe,
+) -> (Image, Counters) {
     let mut vb = VertexBuffer {
         pos: clip,
         varyings: varyings.iter().flatten().copied().collect(),
@@ -48,11 +72,10 @@ pub fn draw_samples(
         code: Vec::new(),
     };
     pipeline::vertex::viewport_transform(&mut vb, w, h);
-    let shader = VaryingColor;
     let draws = [Draw {
         vertices: &vb,
         indices: &tris,
-        shader: &shader,
+        shader,
         blend: pipeline::Blend::Opaque,
         cull: pipeline::Cull::None,
     }];
@@ -65,6 +88,6 @@ pub fn draw_samples(
         samples,
         derivative_scale: 1.0,
     };
-    let image = pipeline::draw_frame(&draws, &bg, target, &mut counters, &mut times);
+    let image = pipeline::draw_frame_probed(&draws, &bg, target, &mut counters, &mut times, probe);
     (image, counters)
 }

@@ -3,14 +3,12 @@
 
 mod common_pipeline;
 
-use common_pipeline::screen_to_clip;
+use common_pipeline::{draw_with, screen_to_clip};
 use glam::Vec3;
 use std::process::Command;
 use stormsea::output::legend::legend_height;
 use stormsea::pipeline::probe::{CLASS_INF, CLASS_NAN, CLASS_NEGATIVE};
-use stormsea::pipeline::{
-    self, Counters, Draw, Fragment, FragmentShader, Probe, StageTimes, VertexBuffer,
-};
+use stormsea::pipeline::{self, Counters, Fragment, FragmentShader, Probe};
 use stormsea::profile::{profile, Options, Report};
 use stormsea::{Preset, Scene, View};
 
@@ -38,55 +36,29 @@ type ScreenVertex = (f32, f32, f32, [f32; 3]);
 /// Draws screen-space triangles on a `w x h` frame with a probe
 /// that collects pixel maps.
 fn probed(tris: &[[ScreenVertex; 3]], w: u32, h: u32) -> (Counters, pipeline::PixelMaps) {
-    let mut pos = Vec::new();
-    let mut var = Vec::new();
-    for t in tris {
-        for &(x, y, z, v) in t {
-            pos.push(screen_to_clip(x, y, z, w, h));
-            var.extend_from_slice(&v);
-        }
-    }
-    let idx: Vec<[u32; 3]> = (0..tris.len() as u32)
+    let vertices = tris.iter().flatten();
+    let pos = vertices
+        .clone()
+        .map(|&(x, y, z, _)| screen_to_clip(x, y, z, w, h))
+        .collect();
+    let var = vertices.map(|v| v.3).collect();
+    let idx = (0..tris.len() as u32)
         .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
         .collect();
-    let mut vb = VertexBuffer {
-        pos,
-        varyings: var,
-        stride: 3,
-        code: Vec::new(),
-    };
-    pipeline::vertex::viewport_transform(&mut vb, w, h);
-    let draws = [Draw {
-        vertices: &vb,
-        indices: &idx,
-        shader: &Marked,
-        blend: pipeline::Blend::Opaque,
-        cull: pipeline::Cull::None,
-    }];
     let probe = Probe::new(true, true);
-    let mut c = Counters::default();
-    let bg = |_x: u32, _y: u32| Vec3::ZERO;
-    let target = pipeline::Target {
-        width: w,
-        height: h,
-        samples: 1,
-        derivative_scale: 1.0,
-    };
-    pipeline::draw_frame_probed(
-        &draws,
-        &bg,
-        target,
-        &mut c,
-        &mut StageTimes::default(),
-        &probe,
-    );
+    let (_, c) = draw_with(pos, var, idx, w, h, 1, &Marked, &probe);
     (c, probe.take_maps().expect("maps were asked for"))
 }
 
 /// The right triangle with legs of 8.25 pixels from the corner: pixel centres
 /// `(x + 0.5, y + 0.5)` inside `x + y + 1 < 8.25`, so `x + y <= 7`: 36 pixels, none on an edge.
 fn corner(z: f32, v: [f32; 3]) -> [ScreenVertex; 3] {
-    [(0.0, 0.0, z, v), (8.25, 0.0, z, v), (0.0, 8.25, z, v)]
+    corner_at(0.0, 0.0, z, v)
+}
+
+/// [`corner`] with its right angle at `(x, y)`.
+fn corner_at(x: f32, y: f32, z: f32, v: [f32; 3]) -> [ScreenVertex; 3] {
+    [(x, y, z, v), (x + 8.25, y, z, v), (x, y + 8.25, z, v)]
 }
 
 #[test]
@@ -143,28 +115,12 @@ fn overdraw_counts_every_fragment_and_depth_rejections() {
 
 #[test]
 fn nan_inf_and_negative_output_are_marked_where_they_happen() {
+    // Quarter-frame triangles: one NaN, one infinite, one negative, one fine.
     let tris = [
-        // Left quarter-frame triangles: one NaN, one infinite, one negative, one fine.
-        [
-            (0.0, 0.0, 0.0, [0.0, 1.0, 0.0]),
-            (8.25, 0.0, 0.0, [0.0, 1.0, 0.0]),
-            (0.0, 8.25, 0.0, [0.0, 1.0, 0.0]),
-        ],
-        [
-            (16.0, 0.0, 0.0, [0.0, 0.0, 1.0]),
-            (24.25, 0.0, 0.0, [0.0, 0.0, 1.0]),
-            (16.0, 8.25, 0.0, [0.0, 0.0, 1.0]),
-        ],
-        [
-            (0.0, 16.0, 0.0, [1.0, 0.0, 0.0]),
-            (8.25, 16.0, 0.0, [1.0, 0.0, 0.0]),
-            (0.0, 24.25, 0.0, [1.0, 0.0, 0.0]),
-        ],
-        [
-            (16.0, 16.0, 0.0, [0.2, 0.0, 0.0]),
-            (24.25, 16.0, 0.0, [0.2, 0.0, 0.0]),
-            (16.0, 24.25, 0.0, [0.2, 0.0, 0.0]),
-        ],
+        corner_at(0.0, 0.0, 0.0, [0.0, 1.0, 0.0]),
+        corner_at(16.0, 0.0, 0.0, [0.0, 0.0, 1.0]),
+        corner_at(0.0, 16.0, 0.0, [1.0, 0.0, 0.0]),
+        corner_at(16.0, 16.0, 0.0, [0.2, 0.0, 0.0]),
     ];
     let (_, m) = probed(&tris, 32, 32);
     let count = |bit: u8| m.class.iter().filter(|&&c| c & bit != 0).count();
