@@ -214,7 +214,7 @@ impl Shading {
                     indices: &geometry.clouds,
                     shader: &self.clouds,
                     blend: pipeline::Blend::Opaque,
-                    cull: pipeline::Cull::None,
+                    cull: pipeline::Cull::Back,
                 },
                 CloudModel::Report => Draw {
                     vertices: clouds,

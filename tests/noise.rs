@@ -167,6 +167,28 @@ fn fbm_is_four_octaves() {
 }
 
 #[test]
+fn lattice_columns_match_the_table() {
+    // Eight lanes of y at one x give the same bits as eight scalar 2D lookups.
+    for mode in [HashMode::Sin, HashMode::Integer] {
+        let table = Lattice::covering(mode, VERTEX_HASH, Vec2::splat(-3.0), Vec2::splat(6.0));
+        for i in 0..200 {
+            let x = -5.0 + i as f32 * 0.0713;
+            let ys: [f32; 8] = std::array::from_fn(|k| -5.5 + (i * 8 + k) as f32 * 0.00917);
+            let got = table.column_lanes(x, wide::f32x8::new(ys)).to_array();
+            for k in 0..8 {
+                assert_eq!(
+                    got[k].to_bits(),
+                    table.noise(Vec2::new(x, ys[k])).to_bits(),
+                    "{mode:?} at ({x}, {})",
+                    ys[k]
+                );
+                assert_eq!(table.column_lanes(x, ys[k]).to_bits(), got[k].to_bits());
+            }
+        }
+    }
+}
+
+#[test]
 fn lattice_rows_match_the_table() {
     // A row prepared for y gives the same bits as the 2D lookup, inside and outside the table.
     for mode in [HashMode::Sin, HashMode::Integer] {

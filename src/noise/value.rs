@@ -229,6 +229,36 @@ impl Lattice {
     }
 }
 
+impl Lattice {
+    /// [`Lattice::noise`] at `(x, y)` for every lane of `y` with one `x` (ocean.vert's phase
+    /// noise): the corners are gathered lane by lane and blended in lanes, bit-identical to
+    /// the scalar lookup.
+    #[inline(always)]
+    pub fn column_lanes<L: Lane>(&self, x: f32, y: L) -> L {
+        let fx = floor(x);
+        let ix = fx as i32;
+        let ux = smooth(x - fx);
+        let fy = y.floor();
+        let f = fy.to_array();
+        let mut col = [
+            L::Array::default(),
+            L::Array::default(),
+            L::Array::default(),
+            L::Array::default(),
+        ];
+        for k in 0..L::LANES {
+            let iy = f.as_ref()[k] as i32;
+            col[0].as_mut()[k] = self.corner(ix, iy);
+            col[1].as_mut()[k] = self.corner(ix + 1, iy);
+            col[2].as_mut()[k] = self.corner(ix, iy + 1);
+            col[3].as_mut()[k] = self.corner(ix + 1, iy + 1);
+        }
+        let [a, b, c, d] = col.map(L::from_array);
+        let uy = smooth(y - fy);
+        lerp(lerp(a, c, uy), lerp(b, d, uy), L::splat(ux))
+    }
+}
+
 /// One row (constant y) of a [`Lattice`] with the y blend of each column done, so that a
 /// lookup costs one `floor`, two loads and one blend. Bit-identical to [`Lattice::noise`].
 #[derive(Clone, Debug, Default)]

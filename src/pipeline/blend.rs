@@ -20,7 +20,7 @@
 //! default scene, 4 rows more.)
 
 use super::clip::{classify, Clipped};
-use super::draw::{padded, triangle_ref, Blend, ClippedTri, Cull, PrimRef, Prims};
+use super::draw::{padded, triangle_ref, Blend, ClippedTri, PrimRef, Prims};
 use super::probe::{classify_output, Probe, Span};
 use super::raster::{fan_pieces, for_each_pixel, set_up, SampleDeltas, VisBuffer};
 use super::resolve::to_unorm8;
@@ -156,7 +156,7 @@ fn bin_run(
     let c = &mut out.counters;
     let kept = &mut out.kept;
     let mut keep = |s: &Setup, r: PrimRef, c: &mut Counters| {
-        if draw.cull == Cull::Back && !s.front_facing() {
+        if draw.cull.drops(s.front_facing()) {
             c.triangles_backface += 1;
             return false;
         }

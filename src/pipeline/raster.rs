@@ -14,7 +14,7 @@
 
 use super::bin::Chunk;
 use super::clip::{classify, ClipVertex, Clipped};
-use super::draw::{padded, triangle_ref, ClippedTri, Cull, Draw, PrimRef, NONE, PIECE_BITS};
+use super::draw::{padded, triangle_ref, ClippedTri, Draw, PrimRef, NONE, PIECE_BITS};
 use super::probe::{FragmentCounts, Probe, Span};
 use super::setup::{to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
@@ -235,7 +235,7 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
         Clipped::Inside => {
             let pos = idx.map(|i| vb.pos[i]);
             if let Some(s) = set_up(pos, vis, c) {
-                if draw.cull == Cull::Back && !s.front_facing() {
+                if draw.cull.drops(s.front_facing()) {
                     c.triangles_backface += 1;
                 } else {
                     raster_setup::<COUNT, RASTER>(vis, &s, r, c);
@@ -246,7 +246,7 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
             c.triangles_clipped += 1;
             for (rk, v) in fan_pieces(&fan, r, width, height) {
                 if let Some(s) = set_up(v.map(|cv| cv.pos), vis, c) {
-                    if draw.cull == Cull::Back && !s.front_facing() {
+                    if draw.cull.drops(s.front_facing()) {
                         c.triangles_backface += 1;
                         continue;
                     }

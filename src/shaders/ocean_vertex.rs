@@ -211,7 +211,7 @@ pub fn displace_lanes<L: Lane>(
         let lambda = c(w.wavelength) * (c(0.85) + c(0.3) * nl);
         let k = c(TAU) / lambda;
         let speed = c(w.speed) * (c(0.95) + c(0.1) * s);
-        let phase = s.map(|sv| nz.phase.noise(Vec2::new(0.1 * fi, sv))) * c(TAU);
+        let phase = nz.phase.column_lanes(0.1 * fi, s) * c(TAU);
         let angle = r.angle[i].noise_lanes(&nz.angle[i], x * c(0.008) + c(fi)) * c(0.15);
         let (sa, ca) = sin_cos_poly(angle);
         let (dx, dy) = (c(w.direction.x), c(w.direction.y));
