@@ -189,6 +189,35 @@ fn lattice_columns_match_the_table() {
 }
 
 #[test]
+fn lattice_row_lanes_match_the_table() {
+    // Eight lanes of x: close together (within three cells: the splat-and-select path) and
+    // spread out (per-lane loads), near and beyond the table's edges.
+    for mode in [HashMode::Sin, HashMode::Integer] {
+        let table = Lattice::covering(mode, VERTEX_HASH, Vec2::splat(-3.0), Vec2::splat(6.0));
+        let mut row = LatticeRow::default();
+        for j in 0..20 {
+            let y = -4.0 + j as f32 * 0.53;
+            table.row(y, &mut row);
+            for spacing in [0.0, 0.03, 0.2, 0.29, 0.41, 1.7] {
+                for i in 0..120 {
+                    let x0 = -7.0 + i as f32 * 0.13;
+                    let xs: [f32; 8] = std::array::from_fn(|k| x0 + k as f32 * spacing);
+                    let got = row.noise_lanes(&table, wide::f32x8::new(xs)).to_array();
+                    for k in 0..8 {
+                        assert_eq!(
+                            got[k].to_bits(),
+                            table.noise(Vec2::new(xs[k], y)).to_bits(),
+                            "{mode:?} at ({}, {y}), spacing {spacing}",
+                            xs[k]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn lattice_rows_match_the_table() {
     // A row prepared for y gives the same bits as the 2D lookup, inside and outside the table.
     for mode in [HashMode::Sin, HashMode::Integer] {

@@ -280,9 +280,23 @@ impl LatticeRow {
     #[inline(always)]
     pub fn noise_lanes<L: Lane>(&self, lattice: &Lattice, x: L) -> L {
         let fx = x.floor();
+        let f = fx.to_array();
+        // Neighbouring vertices of a row fall in at most three lattice cells: then four
+        // tabulated columns, splatted and selected lane by lane, replace the per-lane loads.
+        let lo = f.as_ref()[0];
+        if f.as_ref().iter().all(|&v| v >= lo && v <= lo + 2.0) {
+            let i = (lo as i32).wrapping_sub(self.x0) as u32 as usize;
+            if let Some(&[v0, v1, v2, v3]) = self.values.get(i..i.wrapping_add(4)) {
+                let d = fx - L::splat(lo);
+                let (one, two) = (L::splat(1.0), L::splat(2.0));
+                let pick = |p: f32, q: f32, r: f32| {
+                    d.ge_select(two, L::splat(r), d.ge_select(one, L::splat(q), L::splat(p)))
+                };
+                return lerp(pick(v0, v1, v2), pick(v1, v2, v3), smooth(x - fx));
+            }
+        }
         // The gathers as a loop in this function, not a closure through Lane::map2: that
         // closure was not inlined (a call per lane).
-        let f = fx.to_array();
         let mut a = L::Array::default();
         let mut b = L::Array::default();
         for k in 0..L::LANES {
