@@ -76,6 +76,40 @@ fn simplex_matches_reference() {
 }
 
 #[test]
+fn simplex_lanes_match_scalar() {
+    // Eight lanes close together (one simplex cell: corners hashed once) and spread out
+    // (hashed per lane) give the scalar function's bits.
+    for spacing in [0.0, 0.001, 0.01, 0.07, 0.4, 3.1] {
+        for i in 0..300 {
+            let (x0, y0, z0) = (
+                -40.0 + i as f32 * 0.291,
+                17.0 - i as f32 * 0.173,
+                0.37 * i as f32,
+            );
+            let xs: [f32; 8] = std::array::from_fn(|k| x0 + k as f32 * spacing);
+            let x = wide::f32x8::new(xs);
+            let (y, z) = (wide::f32x8::splat(y0), wide::f32x8::splat(z0));
+            let two = simplex2_lanes(x, y).to_array();
+            let three = simplex3_lanes(x, y, z).to_array();
+            for k in 0..8 {
+                assert_eq!(
+                    two[k].to_bits(),
+                    simplex2(xs[k], y0).to_bits(),
+                    "2D at {}",
+                    xs[k]
+                );
+                assert_eq!(
+                    three[k].to_bits(),
+                    simplex3(xs[k], y0, z0).to_bits(),
+                    "3D at {}",
+                    xs[k]
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn simplex_is_zero_on_lattice_points_in_1d() {
     // Both corner gradients are multiplied by a zero distance at integers.
     for i in -5..5 {

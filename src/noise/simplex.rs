@@ -166,6 +166,25 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
     let mut gx = [zero; 3];
     let mut gy = [zero; 3];
     let (ia, ja, i1a) = (i.to_array(), j.to_array(), i1.to_array());
+    let (i0, j0) = (ia.as_ref()[0], ja.as_ref()[0]);
+    if ia.as_ref().iter().all(|&v| v == i0) && ja.as_ref().iter().all(|&v| v == j0) {
+        // Neighbouring vertices mostly share one skewed cell: its four corners hashed once,
+        // the middle corner picked lane by lane (the same gradients as below).
+        let (ii, jj) = (i0 as i32 & 255, j0 as i32 & 255);
+        let g = |h: i32| GRAD2[(h & 7) as usize];
+        let (g0, g10, g01, g2) = (
+            g(perm(ii + perm(jj))),
+            g(perm(ii + 1 + perm(jj))),
+            g(perm(ii + perm(jj + 1))),
+            g(perm(ii + 1 + perm(jj + 1))),
+        );
+        let gx1 = i1.gt_select(c(0.5), c(g10.0), c(g01.0));
+        let gy1 = i1.gt_select(c(0.5), c(g10.1), c(g01.1));
+        let n0 = corner(c(0.5) - x0 * x0 - y0 * y0, c(g0.0), c(g0.1), x0, y0);
+        let n1 = corner(c(0.5) - x1 * x1 - y1 * y1, gx1, gy1, x1, y1);
+        let n2 = corner(c(0.5) - x2 * x2 - y2 * y2, c(g2.0), c(g2.1), x2, y2);
+        return c(40.0) * (n0 + n1 + n2);
+    }
     for k in 0..L::LANES {
         let ii = ia.as_ref()[k] as i32 & 255;
         let jj = ja.as_ref()[k] as i32 & 255;
@@ -181,18 +200,22 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
             gy[c].as_mut()[k] = g.1;
         }
     }
-    // A function, not a closure: closures called three times are not inlined, and kernels
-    // compiled for AVX2 need every lane operation inlined (see lane::simd_kernel!).
-    #[inline(always)]
-    fn corner<L: Lane>(t: L, gx: L::Array, gy: L::Array, x: L, y: L) -> L {
-        let t2 = t * t;
-        let v = t2 * t2 * (L::from_array(gx) * x + L::from_array(gy) * y);
-        t.ge_select(L::splat(0.0), v, L::splat(0.0))
-    }
-    let n0 = corner(c(0.5) - x0 * x0 - y0 * y0, gx[0], gy[0], x0, y0);
-    let n1 = corner(c(0.5) - x1 * x1 - y1 * y1, gx[1], gy[1], x1, y1);
-    let n2 = corner(c(0.5) - x2 * x2 - y2 * y2, gx[2], gy[2], x2, y2);
+    let a = |k: usize| (L::from_array(gx[k]), L::from_array(gy[k]));
+    let ((gx0, gy0), (gx1, gy1), (gx2, gy2)) = (a(0), a(1), a(2));
+    let n0 = corner(c(0.5) - x0 * x0 - y0 * y0, gx0, gy0, x0, y0);
+    let n1 = corner(c(0.5) - x1 * x1 - y1 * y1, gx1, gy1, x1, y1);
+    let n2 = corner(c(0.5) - x2 * x2 - y2 * y2, gx2, gy2, x2, y2);
     c(40.0) * (n0 + n1 + n2)
+}
+
+/// One corner's contribution to 2D simplex noise. A function, not a closure: closures called
+/// three times are not inlined, and kernels compiled for AVX2 need every lane operation
+/// inlined (see lane::simd_kernel!).
+#[inline(always)]
+fn corner<L: Lane>(t: L, gx: L, gy: L, x: L, y: L) -> L {
+    let t2 = t * t;
+    let v = t2 * t2 * (gx * x + gy * y);
+    t.ge_select(L::splat(0.0), v, L::splat(0.0))
 }
 
 /// Raw 3D simplex noise, roughly in `[-1, 1]`.
@@ -221,6 +244,23 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     let mut g = [[zero; 3]; 4];
     let (ia, ja, ka) = (i.to_array(), j.to_array(), k.to_array());
     let (xa, ya, za) = (x0.to_array(), y0.to_array(), z0.to_array());
+    let first = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
+    let one_cell = (0..L::LANES).all(|l| (ia.as_ref()[l], ja.as_ref()[l], ka.as_ref()[l]) == first);
+    // When every lane lies in one cell (common for neighbouring vertices), the eight cube
+    // corners' gradients are hashed once and each lane picks its two middle corners.
+    let cube: [(f32, f32, f32); 8] = if one_cell {
+        let (ii, jj, kk) = (
+            first.0 as i32 & 255,
+            first.1 as i32 & 255,
+            first.2 as i32 & 255,
+        );
+        std::array::from_fn(|b| {
+            let (di, dj, dk) = ((b & 1) as i32, (b >> 1 & 1) as i32, (b >> 2) as i32);
+            GRAD3[(perm(ii + di + perm(jj + dj + perm(kk + dk))) & 15) as usize]
+        })
+    } else {
+        [(0.0, 0.0, 0.0); 8]
+    };
     for l in 0..L::LANES {
         let (x0, y0, z0) = (xa.as_ref()[l], ya.as_ref()[l], za.as_ref()[l]);
         let ((i1, j1, k1), (i2, j2, k2)) = if x0 >= y0 {
@@ -241,17 +281,22 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
         for (o, v) in off.iter_mut().zip([i1, j1, k1, i2, j2, k2]) {
             o.as_mut()[l] = v as f32;
         }
-        let ii = ia.as_ref()[l] as i32 & 255;
-        let jj = ja.as_ref()[l] as i32 & 255;
-        let kk = ka.as_ref()[l] as i32 & 255;
-        let h = [
-            perm(ii + perm(jj + perm(kk))),
-            perm(ii + i1 + perm(jj + j1 + perm(kk + k1))),
-            perm(ii + i2 + perm(jj + j2 + perm(kk + k2))),
-            perm(ii + 1 + perm(jj + 1 + perm(kk + 1))),
-        ];
-        for (gc, &h) in g.iter_mut().zip(&h) {
-            let v = GRAD3[(h & 15) as usize];
+        let grads = if one_cell {
+            let at = |i: i32, j: i32, k: i32| cube[(i | j << 1 | k << 2) as usize];
+            [at(0, 0, 0), at(i1, j1, k1), at(i2, j2, k2), at(1, 1, 1)]
+        } else {
+            let ii = ia.as_ref()[l] as i32 & 255;
+            let jj = ja.as_ref()[l] as i32 & 255;
+            let kk = ka.as_ref()[l] as i32 & 255;
+            [
+                perm(ii + perm(jj + perm(kk))),
+                perm(ii + i1 + perm(jj + j1 + perm(kk + k1))),
+                perm(ii + i2 + perm(jj + j2 + perm(kk + k2))),
+                perm(ii + 1 + perm(jj + 1 + perm(kk + 1))),
+            ]
+            .map(|h| GRAD3[(h & 15) as usize])
+        };
+        for (gc, &v) in g.iter_mut().zip(&grads) {
             gc[0].as_mut()[l] = v.0;
             gc[1].as_mut()[l] = v.1;
             gc[2].as_mut()[l] = v.2;
