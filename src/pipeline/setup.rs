@@ -384,6 +384,18 @@ impl Setup {
             *lk = (self.x[b] - self.x[a]) as f64 * (py - self.y[a] as f64)
                 - (self.y[b] - self.y[a]) as f64 * (px - self.x[a] as f64);
         }
+        self.weights_of(l)
+    }
+
+    /// [`Setup::weights_at`] a pixel centre, from its edge values there ([`Setup::edge_at`]
+    /// at the centre, the same values `weights_at` computes exactly in `f64`).
+    #[inline(always)]
+    pub fn weights_from_edges(&self, e: [i64; 3]) -> Option<[f32; 3]> {
+        self.weights_of(e.map(|v| v as f64))
+    }
+
+    #[inline(always)]
+    fn weights_of(&self, l: [f64; 3]) -> Option<[f32; 3]> {
         let p = [
             l[0] * self.inv_w[0] as f64,
             l[1] * self.inv_w[1] as f64,

@@ -10,10 +10,11 @@ use super::draw::{padded, Blend, Fragment, PrimRef, Prims, NONE};
 use super::probe::{classify_output, Probe, Span};
 use super::raster::VisBuffer;
 use super::resolve::to_unorm8;
+use super::setup::sample_x;
 use super::setup::Setup;
-use super::vertex::MAX_VARYINGS;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
+use wide::f32x8;
 
 /// The primitive last shaded, kept while consecutive pixels share it.
 struct Current {
@@ -22,7 +23,7 @@ struct Current {
     setup: Setup,
     /// Varying count and the corners' varyings in setup order.
     n: usize,
-    v: [[f32; MAX_VARYINGS]; 3],
+    v: [f32x8; 3],
 }
 
 #[inline]
@@ -182,12 +183,6 @@ pub fn shade(
     shaded
 }
 
-fn interpolate(out: &mut [f32], w: [f32; 3], v: [&[f32]; 3]) {
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = w[0] * v[0][k] + w[1] * v[1][k] + w[2] * v[2][k];
-    }
-}
-
 /// Side of the square blocks pixels are shaded in.
 const BLOCK: u32 = 32;
 
@@ -291,7 +286,7 @@ impl Shader {
                 .expect("a kept primitive sets up");
             // Varyings in the setup's corner order.
             let n = v[0].len();
-            let v = s.order.map(|o| padded(v[o]));
+            let v = s.order.map(|o| f32x8::new(padded(v[o])));
             self.cached = Some(Current {
                 r,
                 draw: d,
@@ -308,36 +303,32 @@ impl Shader {
             ..
         } = self.cached.as_ref().unwrap();
         let n = *n;
-        let mut var = [0f32; MAX_VARYINGS];
-        let mut vx = [0f32; MAX_VARYINGS];
-        let mut vy = [0f32; MAX_VARYINGS];
-        let mut ddx = [0f32; MAX_VARYINGS];
-        let mut ddy = [0f32; MAX_VARYINGS];
-        let vr = [&v[0][..], &v[1][..], &v[2][..]];
-        let at = |px: u32, py: u32, out: &mut [f32]| -> bool {
-            match s.weights_at(px as f64 + 0.5, py as f64 + 0.5) {
-                Some(w) => {
-                    interpolate(out, w, vr);
-                    true
-                }
-                None => false,
-            }
+        // Edge values at the centre and at the quad's other column and row: exact integers,
+        // so stepping them gives the very values `Setup::weights_at` computes there.
+        let (sx, sy) = (sample_x(x as i32), sample_x(y as i32));
+        let e = [0, 1, 2].map(|k| s.edge_at(k, sx, sy));
+        let edges = s.edges_from(x as i32, y as i32);
+        let (sgx, sgy) = (
+            if x & 1 == 0 { 1 } else { -1 },
+            if y & 1 == 0 { 1 } else { -1 },
+        );
+        let at = |e: [i64; 3]| {
+            s.weights_from_edges(e).map(|w| {
+                // In the scalar order: (w0 v0 + w1 v1) + w2 v2, lane by lane.
+                f32x8::splat(w[0]) * v[0] + f32x8::splat(w[1]) * v[1] + f32x8::splat(w[2]) * v[2]
+            })
         };
-        if !at(x, y, &mut var[..n]) {
-            // Where the plane does not reach the centre in front of the eye; keep NaN-free.
-            var[..n].fill(0.0);
-        }
-        // Fine derivatives over the 2x2 quad: the other column (row) of the pair.
-        let (qx, qy) = (x ^ 1, y ^ 1);
-        let okx = at(qx, y, &mut vx[..n]);
-        let oky = at(x, qy, &mut vy[..n]);
-        for c in 0..n {
-            let dxv = if okx { vx[c] - var[c] } else { 0.0 };
-            let dyv = if oky { vy[c] - var[c] } else { 0.0 };
-            // Sign as GLSL: value at the odd column minus the even one.
-            ddx[c] = if x & 1 == 0 { dxv } else { -dxv } * self.scale;
-            ddy[c] = if y & 1 == 0 { dyv } else { -dyv } * self.scale;
-        }
+        // Where the plane does not reach the centre in front of the eye: keep NaN-free.
+        let var = at(e).unwrap_or(f32x8::ZERO);
+        // Fine derivatives over the 2x2 quad: the other column (row) of the pair, with the
+        // sign of GLSL's value at the odd column (row) minus the even one.
+        let other = |step: fn(&super::setup::Edge) -> i64, sign: i64, g: f32| {
+            let q = [0, 1, 2].map(|k| e[k] + sign * step(&edges[k]));
+            at(q).map_or(f32x8::ZERO, |vq| (vq - var) * f32x8::splat(g * self.scale))
+        };
+        let ddx = other(|e| e.step_x, sgx, sgx as f32);
+        let ddy = other(|e| e.step_y, sgy, sgy as f32);
+        let (var, ddx, ddy) = (var.to_array(), ddx.to_array(), ddy.to_array());
         let frag = Fragment {
             x,
             y,
