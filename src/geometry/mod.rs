@@ -6,7 +6,7 @@ pub mod camera;
 pub mod clouds;
 pub mod lightning;
 pub mod ocean;
-mod rng;
+pub(crate) mod rng;
 
 pub use blocks::BlockMask;
 pub use camera::Camera;

@@ -20,6 +20,7 @@ use super::setup::{to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use wide::i32x8;
 
 /// Maps a depth to a `u32` whose unsigned order is the float order (`-0.0` as `+0.0`).
 #[inline(always)]
@@ -421,7 +422,7 @@ pub(super) fn for_each_pixel(
 fn rasterize<const COUNT: bool>(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
     let width = vis.width as usize;
     let plane = s.depth_plane();
-    for_each_pixel(s, s.min_edge, s.min_y, s.max_y, |x, y, e| {
+    let fragment = |x: i32, y: i32, e: [i64; 3], c: &mut Counters| {
         debug_assert!(s.inside(e));
         c.fragments += 1;
         let i = y as usize * width + x as usize;
@@ -429,7 +430,42 @@ fn rasterize<const COUNT: bool>(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut 
         if COUNT {
             vis.counts.add(i);
         }
-    });
+    };
+    if s.is_small() {
+        for_each_pixel_small(s, |x, y, e| fragment(x, y, e, c));
+    } else {
+        for_each_pixel(s, s.min_edge, s.min_y, s.max_y, |x, y, e| {
+            fragment(x, y, e, c)
+        });
+    }
+}
+
+/// [`for_each_pixel`] for a [`Setup::is_small`] triangle (one sample per pixel), the same
+/// pixels in the same order: each row's eight edge values in `i32` lanes (exact: they stay
+/// below 2^24 so near the corners), the covered pixels read from the lanes' mask. Far water
+/// is mostly such triangles, and solving each row's run costs divisions this does not.
+#[inline(always)]
+fn for_each_pixel_small(s: &Setup, mut f: impl FnMut(i32, i32, [i64; 3])) {
+    let edges = s.edges_from(s.min_x, s.min_y);
+    let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
+    let live = lane.simd_lt(i32x8::splat(s.max_x - s.min_x + 1));
+    let along = edges.map(|e| lane * i32x8::splat(e.step_x as i32));
+    let min = s.min_edge.map(|m| i32x8::splat(m as i32));
+    let mut row = edges.map(|e| e.origin);
+    for py in s.min_y..=s.max_y {
+        let inside = |k: usize| (i32x8::splat(row[k] as i32) + along[k]).simd_ge(min[k]);
+        let mut bits = (live & inside(0) & inside(1) & inside(2)).to_bitmask();
+        while bits != 0 {
+            let px = bits.trailing_zeros() as i64;
+            f(
+                s.min_x + px as i32,
+                py,
+                [0, 1, 2].map(|k| row[k] + px * edges[k].step_x),
+            );
+            bits &= bits - 1;
+        }
+        step(&mut row, &edges, |e| e.step_y);
+    }
 }
 
 /// [`rasterize`] for several samples per pixel: each sample's edge values are the centre's
@@ -482,6 +518,41 @@ mod tests {
             assert_eq!(unordered(ordered(z)), z + 0.0);
         }
         assert_eq!(CLEAR >> 32, ordered(1.0) as u64);
+    }
+
+    #[test]
+    fn small_triangle_path_visits_the_general_paths_pixels() {
+        // Random triangles up to 7 pixels across, anywhere on and off a 24x16 target, in both
+        // windings: the lane path visits exactly the pixels (and edge values) of the general
+        // traversal, in the same order.
+        let mut rng = crate::geometry::rng::Rng::new(7);
+        let mut small = 0;
+        for _ in 0..20_000 {
+            let (cx, cy) = (rng.uniform(-6.0, 30.0), rng.uniform(-6.0, 22.0));
+            let size = rng.uniform(0.0, 7.5);
+            let pos = [0; 3].map(|_| {
+                glam::Vec4::new(
+                    cx + rng.uniform(-0.5, 0.5) * size,
+                    cy + rng.uniform(-0.5, 0.5) * size,
+                    0.5,
+                    1.0,
+                )
+            });
+            let Ok(s) = Setup::new(pos, 24, 16) else {
+                continue;
+            };
+            let mut general = Vec::new();
+            for_each_pixel(&s, s.min_edge, s.min_y, s.max_y, |x, y, e| {
+                general.push((x, y, e))
+            });
+            if s.is_small() {
+                small += 1;
+                let mut lanes = Vec::new();
+                for_each_pixel_small(&s, |x, y, e| lanes.push((x, y, e)));
+                assert_eq!(lanes, general, "{s:?}");
+            }
+        }
+        assert!(small > 4_000, "{small} small triangles");
     }
 
     #[test]

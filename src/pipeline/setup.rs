@@ -334,6 +334,15 @@ impl Setup {
         })
     }
 
+    /// Whether the snapped corners span at most 7 pixels in x and in y: then the pixel box
+    /// is at most 8 x 8 and every edge value at a pixel centre in it is below 2^24 in
+    /// magnitude (edge vectors and offsets under 9 pixels of 256 steps each).
+    #[inline(always)]
+    pub fn is_small(&self) -> bool {
+        let span = |v: &[i64; 3]| v.iter().max().unwrap() - v.iter().min().unwrap();
+        span(&self.x) <= 7 * ONE && span(&self.y) <= 7 * ONE
+    }
+
     /// Whether unbiased edge values `e` are inside under the fill rule.
     #[inline(always)]
     pub fn inside(&self, e: [i64; 3]) -> bool {
