@@ -16,7 +16,7 @@ use super::bin::Chunk;
 use super::clip::{classify, ClipVertex, Clipped};
 use super::draw::{padded, triangle_ref, ClippedTri, Draw, PrimRef, NONE, PIECE_BITS};
 use super::probe::{FragmentCounts, Probe, Span};
-use super::setup::{to_window, Edge, Reject, SamplePattern, Setup};
+use super::setup::{sample_x, to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
@@ -431,7 +431,11 @@ fn rasterize<const COUNT: bool>(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut 
             vis.counts.add(i);
         }
     };
-    if s.is_small() {
+    if s.min_x == s.max_x && s.min_y == s.max_y {
+        // One candidate pixel, which setup found covered: far water is mostly these.
+        let (sx, sy) = (sample_x(s.min_x), sample_x(s.min_y));
+        fragment(s.min_x, s.min_y, [0, 1, 2].map(|k| s.edge_at(k, sx, sy)), c);
+    } else if s.is_small() {
         for_each_pixel_small(s, |x, y, e| fragment(x, y, e, c));
     } else {
         for_each_pixel(s, s.min_edge, s.min_y, s.max_y, |x, y, e| {
@@ -521,7 +525,7 @@ mod tests {
     }
 
     #[test]
-    fn small_triangle_path_visits_the_general_paths_pixels() {
+    fn small_and_one_pixel_paths_visit_the_general_paths_pixels() {
         // Random triangles up to 7 pixels across, anywhere on and off a 24x16 target, in both
         // windings: the lane path visits exactly the pixels (and edge values) of the general
         // traversal, in the same order.
@@ -545,6 +549,12 @@ mod tests {
             for_each_pixel(&s, s.min_edge, s.min_y, s.max_y, |x, y, e| {
                 general.push((x, y, e))
             });
+            if s.min_x == s.max_x && s.min_y == s.max_y {
+                // The one-pixel path: setup found the centre covered, so it is the one visit.
+                let (sx, sy) = (sample_x(s.min_x), sample_x(s.min_y));
+                let e = [0, 1, 2].map(|k| s.edge_at(k, sx, sy));
+                assert_eq!(general, vec![(s.min_x, s.min_y, e)], "{s:?}");
+            }
             if s.is_small() {
                 small += 1;
                 let mut lanes = Vec::new();
