@@ -240,6 +240,16 @@ impl Lattice {
         let ux = smooth(x - fx);
         let fy = y.floor();
         let f = fy.to_array();
+        let uy = smooth(y - fy);
+        let lo = f.as_ref()[0];
+        if f.as_ref().iter().all(|&v| v == lo) {
+            // One lattice row for every lane (the phase noise's y is in [0, 1]): four
+            // corners, splatted.
+            let iy = lo as i32;
+            let [a, b, c, d] = [(ix, iy), (ix + 1, iy), (ix, iy + 1), (ix + 1, iy + 1)]
+                .map(|(i, j)| L::splat(self.corner(i, j)));
+            return lerp(lerp(a, c, uy), lerp(b, d, uy), L::splat(ux));
+        }
         let mut col = [
             L::Array::default(),
             L::Array::default(),
@@ -254,7 +264,6 @@ impl Lattice {
             col[3].as_mut()[k] = self.corner(ix + 1, iy + 1);
         }
         let [a, b, c, d] = col.map(L::from_array);
-        let uy = smooth(y - fy);
         lerp(lerp(a, c, uy), lerp(b, d, uy), L::splat(ux))
     }
 }
