@@ -240,10 +240,24 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     let z0 = z - (k - t);
     let zero = c(0.0).to_array();
     // Per lane: the offsets of the second and third corners, and the four gradients.
-    let mut off = [zero; 6];
     let mut g = [[zero; 3]; 4];
     let (ia, ja, ka) = (i.to_array(), j.to_array(), k.to_array());
-    let (xa, ya, za) = (x0.to_array(), y0.to_array(), z0.to_array());
+    // The second and third corners' offsets, from SimplexNoise1234's ordering of x0, y0, z0,
+    // as 0/1 lanes without branches (the six orderings of the reference's if-chain; a NaN
+    // lane may pick others, but every corner of a NaN lane contributes 0 either way).
+    let (one, nil) = (c(1.0), c(0.0));
+    let xy = x0.ge_select(y0, one, nil);
+    let yz = y0.ge_select(z0, one, nil);
+    let xz = x0.ge_select(z0, one, nil);
+    let o = [
+        xy * xz,
+        (one - xy) * yz,
+        (one - xz) * (one - yz),
+        xy.max(xz),
+        (one - xy).max(yz),
+        one - xz * yz,
+    ];
+    let off = o.map(|v| v.to_array());
     let first = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
     let one_cell = (0..L::LANES).all(|l| (ia.as_ref()[l], ja.as_ref()[l], ka.as_ref()[l]) == first);
     // When every lane lies in one cell (common for neighbouring vertices), the eight cube
@@ -262,25 +276,7 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
         [(0.0, 0.0, 0.0); 8]
     };
     for l in 0..L::LANES {
-        let (x0, y0, z0) = (xa.as_ref()[l], ya.as_ref()[l], za.as_ref()[l]);
-        let ((i1, j1, k1), (i2, j2, k2)) = if x0 >= y0 {
-            if y0 >= z0 {
-                ((1, 0, 0), (1, 1, 0))
-            } else if x0 >= z0 {
-                ((1, 0, 0), (1, 0, 1))
-            } else {
-                ((0, 0, 1), (1, 0, 1))
-            }
-        } else if y0 < z0 {
-            ((0, 0, 1), (0, 1, 1))
-        } else if x0 < z0 {
-            ((0, 1, 0), (0, 1, 1))
-        } else {
-            ((0, 1, 0), (1, 1, 0))
-        };
-        for (o, v) in off.iter_mut().zip([i1, j1, k1, i2, j2, k2]) {
-            o.as_mut()[l] = v as f32;
-        }
+        let [i1, j1, k1, i2, j2, k2] = off.map(|v| v.as_ref()[l] as i32);
         let grads = if one_cell {
             let at = |i: i32, j: i32, k: i32| cube[(i | j << 1 | k << 2) as usize];
             [at(0, 0, 0), at(i1, j1, k1), at(i2, j2, k2), at(1, 1, 1)]
@@ -302,7 +298,6 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
             gc[2].as_mut()[l] = v.2;
         }
     }
-    let o = off.map(L::from_array);
     let x1 = x0 - o[0] + c(G3);
     let y1 = y0 - o[1] + c(G3);
     let z1 = z0 - o[2] + c(G3);
