@@ -81,7 +81,7 @@ where
     F: Fn(usize, &mut [f32]) -> Option<Vec4> + Sync,
 {
     assert!(stride <= MAX_VARYINGS, "at most {MAX_VARYINGS} varyings");
-    let mut clip = vec![Vec4::ZERO; count];
+    let mut clip = zeroed_positions(count);
     let mut varyings = vec![0.0f32; count * stride];
     const CHUNK: usize = 4096;
     let st = stride.max(1);
@@ -101,6 +101,16 @@ where
         stride,
         code: Vec::new(),
     }
+}
+
+/// `count` zero clip positions, from zeroed memory: `vec![Vec4::ZERO; count]` writes every
+/// element on one thread (45 MB and its page faults for the 1080p ocean, some 20 ms), whereas
+/// zeroed allocation leaves the pages to fault in the workers that write them.
+pub fn zeroed_positions(count: usize) -> Vec<Vec4> {
+    let zeroed = Box::<[Vec4]>::new_zeroed_slice(count);
+    // SAFETY: a Vec4 is four f32, and all-zero bits are the f32 0.0, so the zeroed memory
+    // holds `count` valid (zero) values.
+    Vec::from(unsafe { zeroed.assume_init() })
 }
 
 /// Cuts `buf` into consecutive slices of the given lengths (their sum must not exceed it).
@@ -133,7 +143,7 @@ where
 {
     assert!(stride <= MAX_VARYINGS, "at most {MAX_VARYINGS} varyings");
     let count: usize = lens.iter().sum();
-    let mut clip = vec![Vec4::ZERO; count];
+    let mut clip = zeroed_positions(count);
     let mut varyings = vec![0.0f32; count * stride];
     let c_rows = split_by_lens(&mut clip, lens.iter().copied());
     let v_rows = split_by_lens(&mut varyings, lens.iter().map(|&l| l * stride));
@@ -154,5 +164,20 @@ where
         varyings,
         stride,
         code: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zeroed_positions_are_zero_vectors() {
+        // Empty, small and large enough to come from fresh zeroed pages.
+        for n in [0, 1, 3, 1 << 20] {
+            let v = zeroed_positions(n);
+            assert_eq!(v.len(), n);
+            assert!(v.iter().all(|&p| p == Vec4::ZERO && p.x.to_bits() == 0));
+        }
     }
 }
