@@ -167,7 +167,9 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
     let mut gy = [zero; 3];
     let (ia, ja, i1a) = (i.to_array(), j.to_array(), i1.to_array());
     let (i0, j0) = (ia.as_ref()[0], ja.as_ref()[0]);
-    if ia.as_ref().iter().all(|&v| v == i0) && ja.as_ref().iter().all(|&v| v == j0) {
+    // (One lane hashes its three corners directly: the shared cell would cost it a fourth.)
+    if L::LANES > 1 && ia.as_ref().iter().all(|&v| v == i0) && ja.as_ref().iter().all(|&v| v == j0)
+    {
         // Neighbouring vertices mostly share one skewed cell: its four corners hashed once,
         // the middle corner picked lane by lane (the same gradients as below).
         let (ii, jj) = (i0 as i32 & 255, j0 as i32 & 255);
@@ -259,7 +261,9 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     ];
     let off = o.map(|v| v.to_array());
     let first = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
-    let one_cell = (0..L::LANES).all(|l| (ia.as_ref()[l], ja.as_ref()[l], ka.as_ref()[l]) == first);
+    // (Not for one lane, which would hash eight corners for its four.)
+    let one_cell = L::LANES > 1
+        && (0..L::LANES).all(|l| (ia.as_ref()[l], ja.as_ref()[l], ka.as_ref()[l]) == first);
     // When every lane lies in one cell (common for neighbouring vertices), the eight cube
     // corners' gradients are hashed once and each lane picks its two middle corners.
     let cube: [(f32, f32, f32); 8] = if one_cell {
