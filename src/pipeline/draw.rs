@@ -85,18 +85,13 @@ pub enum Blend {
 pub enum Cull {
     None,
     Back,
-    Front,
 }
 
 impl Cull {
     /// Whether a set-up triangle of this facing is dropped.
     #[inline(always)]
     pub fn drops(self, front_facing: bool) -> bool {
-        match self {
-            Cull::None => false,
-            Cull::Back => !front_facing,
-            Cull::Front => front_facing,
-        }
+        self == Cull::Back && !front_facing
     }
 }
 
