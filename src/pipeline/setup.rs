@@ -380,31 +380,15 @@ impl Setup {
         }
     }
 
-    /// Perspective-correct weights of the three corners at screen point `(sx, sy)` in pixels
-    /// (need not be covered: derivatives evaluate neighbouring samples, as helper invocations do).
-    /// `None` where the triangle's plane does not reach that point in front of the eye.
-    #[inline]
-    pub fn weights_at(&self, sx: f64, sy: f64) -> Option<[f32; 3]> {
-        let px = sx * ONE as f64;
-        let py = sy * ONE as f64;
-        let mut l = [0f64; 3];
-        for (k, lk) in l.iter_mut().enumerate() {
-            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-            *lk = (self.x[b] - self.x[a]) as f64 * (py - self.y[a] as f64)
-                - (self.y[b] - self.y[a]) as f64 * (px - self.x[a] as f64);
-        }
-        self.weights_of(l)
-    }
-
-    /// [`Setup::weights_at`] a pixel centre, from its edge values there ([`Setup::edge_at`]
-    /// at the centre, the same values `weights_at` computes exactly in `f64`).
+    /// Perspective-correct weights of the three corners at a pixel centre, from the
+    /// (unbiased) edge values there ([`Setup::edge_at`]; exact integers, so neighbouring
+    /// centres are found by stepping them). The centre need not be covered: derivatives
+    /// evaluate neighbouring pixels, as helper invocations do. `None` where the triangle's
+    /// plane does not reach that point in front of the eye.
     #[inline(always)]
     pub fn weights_from_edges(&self, e: [i64; 3]) -> Option<[f32; 3]> {
-        self.weights_of(e.map(|v| v as f64))
-    }
-
-    #[inline(always)]
-    fn weights_of(&self, l: [f64; 3]) -> Option<[f32; 3]> {
+        // Below 2^53 in magnitude (guard-band coordinates), so exact in f64.
+        let l = e.map(|v| v as f64);
         let p = [
             l[0] * self.inv_w[0] as f64,
             l[1] * self.inv_w[1] as f64,

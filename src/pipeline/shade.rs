@@ -10,7 +10,6 @@ use super::draw::{padded, Blend, Fragment, PrimRef, Prims, NONE};
 use super::probe::{classify_output, Probe, Span};
 use super::raster::VisBuffer;
 use super::resolve::to_unorm8;
-use super::setup::sample_x;
 use super::setup::Setup;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
@@ -303,11 +302,9 @@ impl Shader {
             ..
         } = self.cached.as_ref().unwrap();
         let n = *n;
-        // Edge values at the centre and at the quad's other column and row: exact integers,
-        // so stepping them gives the very values `Setup::weights_at` computes there.
-        let (sx, sy) = (sample_x(x as i32), sample_x(y as i32));
-        let e = [0, 1, 2].map(|k| s.edge_at(k, sx, sy));
+        // Edge values at the centre, stepped exactly to the quad's other column and row.
         let edges = s.edges_from(x as i32, y as i32);
+        let e = edges.map(|ed| ed.origin);
         let (sgx, sgy) = (
             if x & 1 == 0 { 1 } else { -1 },
             if y & 1 == 0 { 1 } else { -1 },
