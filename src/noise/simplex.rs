@@ -241,7 +241,7 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     let y0 = y - (j - t);
     let z0 = z - (k - t);
     let zero = c(0.0).to_array();
-    // Per lane: the offsets of the second and third corners, and the four gradients.
+    // Per lane: the four corners' gradients.
     let mut g = [[zero; 3]; 4];
     let (ia, ja, ka) = (i.to_array(), j.to_array(), k.to_array());
     // The second and third corners' offsets, from SimplexNoise1234's ordering of x0, y0, z0,

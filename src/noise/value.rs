@@ -227,12 +227,10 @@ impl Lattice {
             f,
         )
     }
-}
 
-impl Lattice {
     /// [`Lattice::noise`] at `(x, y)` for every lane of `y` with one `x` (ocean.vert's phase
-    /// noise): the corners are gathered lane by lane and blended in lanes, bit-identical to
-    /// the scalar lookup.
+    /// noise): the four corners splatted when every lane lies in one lattice row, else
+    /// gathered lane by lane, and blended in lanes; bit-identical to the scalar lookup.
     #[inline(always)]
     pub fn column_lanes<L: Lane>(&self, x: f32, y: L) -> L {
         let fx = floor(x);
