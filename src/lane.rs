@@ -3,8 +3,8 @@
 //! enables it). A shader written over [`Lane`] is one formula that runs either way; the
 //! vertex stage runs the ocean eight vertices at a time.
 //!
-//! Kernels written over [`Lane`] can also run as [`F8Avx`] (one 256-bit AVX register, in
-//! `lane/avx2.rs`): [`simd_kernel!`] defines a function that picks, at run time, the build
+//! Kernels written over [`Lane`] can also run as `F8Avx` (one 256-bit AVX register, in
+//! `lane/avx2.rs`): the crate's `simd_kernel!` macro defines a function that picks, at run time, the build
 //! compiled for AVX2 where the CPU has it, and the baseline build elsewhere. `F8Avx`
 //! performs exactly the operations `F8` performs, so both give bit-identical results.
 //!
@@ -23,13 +23,13 @@ pub(crate) use avx2::F8Avx;
 
 static BASELINE_ONLY: AtomicBool = AtomicBool::new(false);
 
-/// Makes [`simd_kernel!`] functions run their baseline build even where AVX2 exists (for
+/// Makes `simd_kernel!` functions run their baseline build even where AVX2 exists (for
 /// tests and comparisons: both builds give the same results).
 pub fn set_baseline_only(on: bool) {
     BASELINE_ONLY.store(on, Ordering::Relaxed);
 }
 
-/// Whether [`simd_kernel!`] functions take their AVX2 build: the CPU has AVX2 (checked
+/// Whether `simd_kernel!` functions take their AVX2 build: the CPU has AVX2 (checked
 /// once) and [`set_baseline_only`] is off. Always false off x86-64.
 pub fn has_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]

@@ -4,7 +4,7 @@
 //! Varyings are interpolated perspective-correctly at the pixel centre; their derivatives are
 //! the quad differences described at [`Fragment`]. Pixels no primitive covers take the
 //! background shader. Bands of rows are shaded in parallel, each colour quantized to 8 bits
-//! per sample as it is shaded (see [`to_unorm8`](super::resolve::to_unorm8)).
+//! per sample as it is shaded (see [`super::resolve::to_unorm8`]).
 
 use super::draw::{padded, Blend, Fragment, PrimRef, Prims, NONE};
 use super::probe::{classify_output, Probe, Span};
