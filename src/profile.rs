@@ -774,7 +774,7 @@ pub fn counters_text(c: &Counters) -> String {
     format!(
         "  vertices      {} shaded, {} culled\n  \
          triangles     {} in, {} culled (outside), {} clipped, {} back-facing, {} degenerate, \
-         {} cover no sample, {} set up\n  \
+         {} cover no sample, {} set up, {} hidden (coarse depth)\n  \
          binning       {} chunks, {} shading tiles\n  \
          fragments     {} ({:.2} per covered pixel), {} failed the depth test ({:.1} %)\n  \
          pixels        {} covered, {} shader runs ({:.3} per covered pixel), {} background, \
@@ -789,6 +789,7 @@ pub fn counters_text(c: &Counters) -> String {
         c.triangles_degenerate,
         c.triangles_no_sample,
         c.triangles_set_up,
+        c.triangles_hidden,
         c.chunks,
         c.tiles,
         c.fragments,

@@ -228,45 +228,53 @@ fn blend_band(
             continue;
         }
         let plane = s.depth_plane();
-        for_each_pixel(&s, deltas.reach, ra, rb, |x, py, e| {
-            let pixel = py as usize * width + x as usize;
-            let local = ((py as u32 - y0) as usize * width + x as usize) * n;
-            // Samples covered, in front of the opaque scene, and still showing through.
-            let mut mask = 0u32;
-            let mut depth = 1.0;
-            for (j, es) in deltas.samples(e).enumerate() {
-                if acc[local + j].1 < OPAQUE_ENOUGH {
-                    continue; // hidden behind nearer layers already
-                }
-                if s.inside(es) {
-                    c.fragments += 1;
-                    if vis.counts.is_on() {
-                        vis.counts.add(pixel * n + j);
+        // No coarse skipping: blended draws' fragments are counted in the maps as they are.
+        for_each_pixel(
+            &s,
+            deltas.reach,
+            ra,
+            rb,
+            |_, _| false,
+            |x, py, e| {
+                let pixel = py as usize * width + x as usize;
+                let local = ((py as u32 - y0) as usize * width + x as usize) * n;
+                // Samples covered, in front of the opaque scene, and still showing through.
+                let mut mask = 0u32;
+                let mut depth = 1.0;
+                for (j, es) in deltas.samples(e).enumerate() {
+                    if acc[local + j].1 < OPAQUE_ENOUGH {
+                        continue; // hidden behind nearer layers already
                     }
-                    let z = plane.depth(es);
-                    if z < vis.get(pixel * n + j).0 {
-                        mask |= 1 << j;
-                        depth = z;
+                    if s.inside(es) {
+                        c.fragments += 1;
+                        if vis.counts.is_on() {
+                            vis.counts.add(pixel * n + j);
+                        }
+                        let z = plane.depth(es);
+                        if z < vis.get(pixel * n + j).0 {
+                            mask |= 1 << j;
+                            depth = z;
+                        }
                     }
                 }
-            }
-            if mask != 0 {
-                let rgba = sh.shade(prims, vis, r, x as u32, py as u32, depth);
-                if let Some(m) = &mut maps {
-                    let p = local / n;
-                    m.class[p] |= classify_output(rgba);
-                    touched.push(p);
+                if mask != 0 {
+                    let rgba = sh.shade(prims, vis, r, x as u32, py as u32, depth);
+                    if let Some(m) = &mut maps {
+                        let p = local / n;
+                        m.class[p] |= classify_output(rgba);
+                        touched.push(p);
+                    }
+                    let a = rgba.w.clamp(0.0, 1.0);
+                    let src = rgba.truncate().clamp(glam::Vec3::ZERO, glam::Vec3::ONE) * a;
+                    for j in (0..n).filter(|j| mask & (1 << j) != 0) {
+                        let (col, t) = &mut acc[local + j];
+                        *col += src * *t;
+                        *t *= 1.0 - a;
+                        c.blended_samples += 1;
+                    }
                 }
-                let a = rgba.w.clamp(0.0, 1.0);
-                let src = rgba.truncate().clamp(glam::Vec3::ZERO, glam::Vec3::ONE) * a;
-                for j in (0..n).filter(|j| mask & (1 << j) != 0) {
-                    let (col, t) = &mut acc[local + j];
-                    *col += src * *t;
-                    *t *= 1.0 - a;
-                    c.blended_samples += 1;
-                }
-            }
-        });
+            },
+        );
         if let Some(m) = &mut maps {
             // The triangle's time, spread over the pixels it blended into.
             if let (false, Some(t)) = (touched.is_empty(), t) {

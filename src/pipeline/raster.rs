@@ -2,7 +2,10 @@
 //!
 //! Threads take [`Chunk`]s in turn; each triangle is classified (culled, inside, clipped), set
 //! up once ([`Setup`]) and every sample it covers (fill rule of [`Setup`]) is depth-tested
-//! against the frame's visibility buffer.
+//! against the frame's visibility buffer, except where a coarse depth buffer (a bound per
+//! 8x8-pixel tile, refreshed after every batch of triangles) shows the triangle hidden: far
+//! water behind nearer waves and cloud spheres behind nearer ones are mostly skipped so,
+//! without changing any sample's result.
 //!
 //! The buffer keeps, per sample, the least `(depth, reference)` pair packed in one `u64`:
 //! window depth first (cleared to 1.0, as glClearDepth; only `depth < 1` passes), then the
@@ -19,7 +22,7 @@ use super::probe::{FragmentCounts, Probe, Span};
 use super::setup::{sample_x, to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::Relaxed};
 use wide::i32x8;
 
 /// Maps a depth to a `u32` whose unsigned order is the float order (`-0.0` as `+0.0`).
@@ -38,6 +41,9 @@ fn unordered(k: u32) -> f32 {
     f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
 }
 
+/// Side of a coarse depth tile in pixels (a power of two: tile `(x >> TILE_BITS, y >> TILE_BITS)`).
+const TILE_BITS: u32 = 3;
+
 /// Per sample, the nearest primitive so far and its depth. Sample `j` of pixel `(x, y)` is
 /// cell `(y * width + x) * samples + j`.
 pub struct VisBuffer {
@@ -45,6 +51,15 @@ pub struct VisBuffer {
     pub height: u32,
     pub pattern: SamplePattern,
     cells: Vec<AtomicU64>,
+    /// The coarse depth buffer: per 8x8-pixel tile (row-major, `tiles_x` per row), an upper
+    /// bound of the depth key ([`ordered`]) that every sample of the tile holds. A triangle
+    /// whose every sample lies further back than its tiles' bounds would fail the depth test
+    /// everywhere, so the rasterizer skips it (or those tiles of it) without touching a cell.
+    /// Bounds only fall, and only to a maximum read from the tile's cells, which themselves
+    /// only fall: so a bound holds from the moment it is stored, whatever other threads do,
+    /// and skipping changes no cell's final value.
+    zmax: Vec<AtomicU32>,
+    tiles_x: usize,
     /// Fragments per sample, when a probe asked for pixel maps (empty otherwise).
     pub counts: FragmentCounts,
 }
@@ -61,10 +76,14 @@ impl VisBuffer {
     pub fn with_counts(width: u32, height: u32, samples: u32, count: bool) -> Self {
         let pattern = SamplePattern::standard(samples);
         let n = width as usize * height as usize * pattern.count();
+        let tiles_x = (width as usize).div_ceil(1 << TILE_BITS);
+        let tiles = tiles_x * (height as usize).div_ceil(1 << TILE_BITS);
         VisBuffer {
             width,
             height,
             pattern,
+            zmax: (0..tiles).map(|_| AtomicU32::new(ordered(1.0))).collect(),
+            tiles_x,
             // Cleared in parallel: at 4 samples and 1080p it is 66 MB.
             cells: (0..n)
                 .into_par_iter()
@@ -101,12 +120,103 @@ impl VisBuffer {
         }
     }
 
+    /// The coarse tile that holds pixel `(x, y)`.
+    #[inline(always)]
+    fn tile(&self, x: i32, y: i32) -> usize {
+        (y as usize >> TILE_BITS) * self.tiles_x + (x as usize >> TILE_BITS)
+    }
+
+    /// Whether every sample of tile `t` holds a depth nearer than `key` (so a fragment at
+    /// least that far fails there whatever its reference).
+    #[inline(always)]
+    fn occludes(&self, t: usize, key: u32) -> bool {
+        key > self.zmax[t].load(Relaxed)
+    }
+
+    /// Whether the tiles of pixels `(x0..=x1, y0..=y1)` all hide depth `key`.
+    #[inline(always)]
+    fn occludes_box(&self, x0: i32, y0: i32, x1: i32, y1: i32, key: u32) -> bool {
+        let (t0, t1) = (self.tile(x0, y0), self.tile(x1, y1));
+        let (w, h) = (
+            (x1 >> TILE_BITS) - (x0 >> TILE_BITS),
+            (y1 >> TILE_BITS) - (y0 >> TILE_BITS),
+        );
+        match (w, h) {
+            (0, 0) => self.occludes(t0, key),
+            _ if w <= 1 && h <= 1 => {
+                let below = t0 + h as usize * self.tiles_x;
+                self.occludes(t0, key)
+                    && self.occludes(t0 + w as usize, key)
+                    && self.occludes(below, key)
+                    && self.occludes(t1, key)
+            }
+            _ => false,
+        }
+    }
+
+    /// Lowers the coarse bounds of the tiles in `dirty` to the greatest depth their samples
+    /// hold now, and empties it.
+    fn refresh(&self, dirty: &mut Dirty) {
+        let n = self.samples();
+        let (w, h) = (self.width as usize, self.height as usize);
+        for &t in &dirty.list {
+            let t = t as usize;
+            let (x0, y0) = (
+                (t % self.tiles_x) << TILE_BITS,
+                (t / self.tiles_x) << TILE_BITS,
+            );
+            let (x1, y1) = (
+                (x0 + (1 << TILE_BITS)).min(w),
+                (y0 + (1 << TILE_BITS)).min(h),
+            );
+            let mut m = 0u32;
+            for y in y0..y1 {
+                for c in &self.cells[(y * w + x0) * n..(y * w + x1) * n] {
+                    m = m.max((c.load(Relaxed) >> 32) as u32);
+                }
+            }
+            self.zmax[t].fetch_min(m, Relaxed);
+            dirty.bits[t >> 6] &= !(1 << (t & 63));
+        }
+        dirty.list.clear();
+    }
+
     /// Depth and primitive kept at cell `i` ([`NONE`] and 1.0 where nothing was drawn).
     #[inline]
     pub fn get(&self, i: usize) -> (f32, PrimRef) {
         let v = self.cells[i].load(Relaxed);
         (unordered((v >> 32) as u32), v as u32)
     }
+}
+
+/// The coarse tiles one thread wrote nearer samples to since it last refreshed their bounds.
+#[derive(Default)]
+struct Dirty {
+    bits: Vec<u64>,
+    list: Vec<u32>,
+}
+
+impl Dirty {
+    #[inline(always)]
+    fn mark(&mut self, t: usize) {
+        let (word, bit) = (t >> 6, 1u64 << (t & 63));
+        if self.bits[word] & bit == 0 {
+            self.bits[word] |= bit;
+            self.list.push(t as u32);
+        }
+    }
+}
+
+/// The least depth key any sample inside a set-up triangle can have: below its corners'
+/// least depth by more than interpolation can undershoot it. The depth plane's corner
+/// differences are rounded to `f32` (relative error 2^-24 of differences at most twice the
+/// greatest |z|), the weights of an inside sample are in [0, 1], and the result is rounded
+/// once more: under 2^-21 of the greatest |z| in all, and the margin is twice that.
+#[inline(always)]
+fn nearest_key(s: &Setup) -> u32 {
+    let lo = s.z[0].min(s.z[1]).min(s.z[2]) as f64;
+    let big = s.z[0].abs().max(s.z[1].abs()).max(s.z[2].abs()) as f64;
+    ordered((lo - big * (1.0 / (1u64 << 20) as f64)) as f32)
 }
 
 /// What rasterization leaves besides the visibility buffer.
@@ -116,15 +226,28 @@ pub struct RasterOut {
     pub counters: Counters,
     /// One per chunk, if the probe traces.
     spans: Vec<Span>,
+    /// This thread's tiles awaiting a coarse refresh.
+    dirty: Dirty,
 }
 
 impl RasterOut {
-    fn new() -> Self {
+    fn new(vis: &VisBuffer) -> Self {
         RasterOut {
             clipped: Vec::new(),
             counters: Counters::default(),
             spans: Vec::new(),
+            dirty: Dirty {
+                bits: vec![0; vis.zmax.len().div_ceil(64)],
+                list: Vec::new(),
+            },
         }
+    }
+
+    fn merge(mut self, mut b: RasterOut) -> RasterOut {
+        self.clipped.append(&mut b.clipped);
+        self.counters.add(&b.counters);
+        self.spans.append(&mut b.spans);
+        self
     }
 }
 
@@ -140,25 +263,22 @@ pub fn raster(
 ) -> RasterOut {
     let mut out = chunks
         .par_iter()
-        .fold(RasterOut::new, |mut o, ch| {
-            let t = std::time::Instant::now();
-            let (clipped, c) = (&mut o.clipped, &mut o.counters);
-            if vis.counts.is_on() {
-                raster_chunk::<true, true>(draws, bases[ch.draw], ch, vis, clipped, c);
-            } else {
-                raster_chunk::<false, true>(draws, bases[ch.draw], ch, vis, clipped, c);
-            }
-            if probe.trace {
-                o.spans.push(Span::since("raster chunk", t, None));
-            }
-            o
-        })
-        .reduce(RasterOut::new, |mut a, mut b| {
-            a.clipped.append(&mut b.clipped);
-            a.counters.add(&b.counters);
-            a.spans.append(&mut b.spans);
-            a
-        });
+        .fold(
+            || RasterOut::new(vis),
+            |mut o, ch| {
+                let t = std::time::Instant::now();
+                if vis.counts.is_on() {
+                    raster_chunk::<true, true>(draws, bases[ch.draw], ch, vis, &mut o);
+                } else {
+                    raster_chunk::<false, true>(draws, bases[ch.draw], ch, vis, &mut o);
+                }
+                if probe.trace {
+                    o.spans.push(Span::since("raster chunk", t, None));
+                }
+                o
+            },
+        )
+        .reduce(|| RasterOut::new(vis), RasterOut::merge);
     out.clipped.sort_unstable_by_key(|c| c.r);
     probe.record(std::mem::take(&mut out.spans));
     out
@@ -175,11 +295,13 @@ pub fn setup_only(
 ) -> Counters {
     chunks
         .par_iter()
-        .fold(RasterOut::new, |mut o, ch| {
-            let (clipped, c) = (&mut o.clipped, &mut o.counters);
-            raster_chunk::<false, false>(draws, bases[ch.draw], ch, vis, clipped, c);
-            o
-        })
+        .fold(
+            || RasterOut::new(vis),
+            |mut o, ch| {
+                raster_chunk::<false, false>(draws, bases[ch.draw], ch, vis, &mut o);
+                o
+            },
+        )
         .map(|o| o.counters)
         .reduce(Counters::default, |mut a, b| {
             a.add(&b);
@@ -187,13 +309,14 @@ pub fn setup_only(
         })
 }
 
+/// Rasterizes one chunk, refreshing the coarse bounds of the tiles it wrote to after every
+/// batch (so that later triangles, on any thread, can skip what it hides).
 fn raster_chunk<const COUNT: bool, const RASTER: bool>(
     draws: &[Draw<'_>],
     base: usize,
     ch: &Chunk,
     vis: &VisBuffer,
-    clipped: &mut Vec<ClippedTri>,
-    c: &mut Counters,
+    o: &mut RasterOut,
 ) {
     let draw = &draws[ch.draw];
     let mut batch = [[0u32; 3]; 256];
@@ -201,16 +324,9 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool>(
         let batch = &mut batch[..(ch.end - b0).min(256)];
         draw.indices.fill(b0, batch);
         for (t, tri) in (b0..).zip(batch.iter()) {
-            raster_triangle::<COUNT, RASTER>(
-                draw,
-                ch.draw,
-                *tri,
-                triangle_ref(base + t),
-                vis,
-                clipped,
-                c,
-            );
+            raster_triangle::<COUNT, RASTER>(draw, ch.draw, *tri, triangle_ref(base + t), vis, o);
         }
+        vis.refresh(&mut o.dirty);
     }
 }
 
@@ -222,9 +338,9 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
     tri: [u32; 3],
     r: PrimRef,
     vis: &VisBuffer,
-    clipped: &mut Vec<ClippedTri>,
-    c: &mut Counters,
+    o: &mut RasterOut,
 ) {
+    let (c, dirty) = (&mut o.counters, &mut o.dirty);
     let (width, height) = (vis.width, vis.height);
     let vb = draw.vertices;
     c.triangles_in += 1;
@@ -239,7 +355,7 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
                 if draw.cull.drops(s.front_facing()) {
                     c.triangles_backface += 1;
                 } else {
-                    raster_setup::<COUNT, RASTER>(vis, &s, r, c);
+                    raster_setup::<COUNT, RASTER>(vis, &s, r, c, dirty);
                 }
             }
         }
@@ -251,12 +367,12 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
                         c.triangles_backface += 1;
                         continue;
                     }
-                    clipped.push(ClippedTri {
+                    o.clipped.push(ClippedTri {
                         r: rk,
                         draw: d as u32,
                         v,
                     });
-                    raster_setup::<COUNT, RASTER>(vis, &s, rk, c);
+                    raster_setup::<COUNT, RASTER>(vis, &s, rk, c, dirty);
                 }
             }
         }
@@ -269,6 +385,7 @@ fn raster_setup<const COUNT: bool, const RASTER: bool>(
     s: &Setup,
     r: PrimRef,
     c: &mut Counters,
+    dirty: &mut Dirty,
 ) {
     if !RASTER {
         // Setup only (the profiler's split of the stage): keep the setup from being
@@ -276,10 +393,17 @@ fn raster_setup<const COUNT: bool, const RASTER: bool>(
         std::hint::black_box(s);
         return;
     }
+    // With fragment counts on (the depth-complexity map) every covered sample is tested.
+    let key = nearest_key(s);
+    if !COUNT && vis.occludes_box(s.min_x, s.min_y, s.max_x, s.max_y, key) {
+        c.triangles_hidden += 1;
+        return;
+    }
+    let hidden = |x: i32, y: i32| !COUNT && vis.occludes(vis.tile(x, y), key);
     if vis.samples() == 1 {
-        rasterize::<COUNT>(vis, s, r, c);
+        rasterize::<COUNT>(vis, s, r, c, dirty, hidden);
     } else {
-        rasterize_samples::<COUNT>(vis, s, r, c);
+        rasterize_samples::<COUNT>(vis, s, r, c, dirty, hidden);
     }
 }
 
@@ -392,14 +516,16 @@ impl SampleDeltas {
 
 /// Calls `f(x, y, e)` for every pixel of rows `ya..=yb` in the triangle's run, where every
 /// centre edge value `e` reaches `reach` (the fill rule's bounds for one sample per pixel,
-/// [`SampleDeltas::reach`] for several): the one traversal that rasterization and blending
-/// share.
+/// [`SampleDeltas::reach`] for several), except in the coarse tiles where `hidden(x, y)`
+/// (asked once per row and tile, at the run's first pixel in it): the one traversal that
+/// rasterization and blending share.
 #[inline(always)]
 pub(super) fn for_each_pixel(
     s: &Setup,
     reach: [i64; 3],
     ya: i32,
     yb: i32,
+    hidden: impl Fn(i32, i32) -> bool,
     mut f: impl FnMut(i32, i32, [i64; 3]),
 ) {
     let edges = s.edges_from(s.min_x, ya);
@@ -407,40 +533,78 @@ pub(super) fn for_each_pixel(
     let mut row = edges.map(|e| e.origin);
     for py in ya..=yb {
         let (lo, hi) = row_run(row, &edges, reach, last);
-        let mut e = [0, 1, 2].map(|k| row[k] + lo * edges[k].step_x);
-        for px in lo..=hi {
-            f(s.min_x + px as i32, py, e);
-            step(&mut e, &edges, |e| e.step_x);
+        let mut px = lo;
+        while px <= hi {
+            let x = s.min_x + px as i32;
+            // The run's last pixel in this tile.
+            let end = hi.min((((x >> TILE_BITS) + 1) << TILE_BITS) as i64 - 1 - s.min_x as i64);
+            if !hidden(x, py) {
+                let mut e = [0, 1, 2].map(|k| row[k] + px * edges[k].step_x);
+                for qx in px..=end {
+                    f(s.min_x + qx as i32, py, e);
+                    step(&mut e, &edges, |e| e.step_x);
+                }
+            }
+            px = end + 1;
         }
         step(&mut row, &edges, |e| e.step_y);
     }
 }
 
-/// Every covered sample of the triangle, depth-tested: one sample per pixel at its centre.
-/// `COUNT`: also count fragments per sample (for the profiler's maps).
+/// Depth-tests one fragment at sample `cell` of pixel `(x, y)`, marking its tile for a
+/// coarse refresh if it passed.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // one fragment's every input, inlined into its loops
+fn depth_test<const COUNT: bool>(
+    vis: &VisBuffer,
+    cell: usize,
+    x: i32,
+    y: i32,
+    z: f32,
+    r: PrimRef,
+    c: &mut Counters,
+    dirty: &mut Dirty,
+) {
+    c.fragments += 1;
+    if vis.test(cell, z, r) {
+        if !COUNT {
+            dirty.mark(vis.tile(x, y));
+        }
+    } else {
+        c.depth_rejected += 1;
+    }
+    if COUNT {
+        vis.counts.add(cell);
+    }
+}
+
+/// Every covered sample of the triangle outside `hidden` tiles, depth-tested: one sample per
+/// pixel at its centre. `COUNT`: also count fragments per sample (for the profiler's maps).
 #[inline]
-fn rasterize<const COUNT: bool>(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
+fn rasterize<const COUNT: bool>(
+    vis: &VisBuffer,
+    s: &Setup,
+    r: PrimRef,
+    c: &mut Counters,
+    dirty: &mut Dirty,
+    hidden: impl Fn(i32, i32) -> bool,
+) {
     let width = vis.width as usize;
     let plane = s.depth_plane();
-    let fragment = |x: i32, y: i32, e: [i64; 3], c: &mut Counters| {
+    let mut fragment = |x: i32, y: i32, e: [i64; 3]| {
         debug_assert!(s.inside(e));
-        c.fragments += 1;
         let i = y as usize * width + x as usize;
-        c.depth_rejected += !vis.test(i, plane.depth(e), r) as u64;
-        if COUNT {
-            vis.counts.add(i);
-        }
+        depth_test::<COUNT>(vis, i, x, y, plane.depth(e), r, c, dirty);
     };
     if s.min_x == s.max_x && s.min_y == s.max_y {
         // One candidate pixel, which setup found covered: far water is mostly these.
         let (sx, sy) = (sample_x(s.min_x), sample_x(s.min_y));
-        fragment(s.min_x, s.min_y, [0, 1, 2].map(|k| s.edge_at(k, sx, sy)), c);
+        fragment(s.min_x, s.min_y, [0, 1, 2].map(|k| s.edge_at(k, sx, sy)));
     } else if s.is_small() {
-        for_each_pixel_small(s, |x, y, e| fragment(x, y, e, c));
+        // At most 2x2 tiles, which the caller found not all hidden: test every pixel.
+        for_each_pixel_small(s, fragment);
     } else {
-        for_each_pixel(s, s.min_edge, s.min_y, s.max_y, |x, y, e| {
-            fragment(x, y, e, c)
-        });
+        for_each_pixel(s, s.min_edge, s.min_y, s.max_y, hidden, fragment);
     }
 }
 
@@ -475,20 +639,23 @@ fn for_each_pixel_small(s: &Setup, mut f: impl FnMut(i32, i32, [i64; 3])) {
 /// [`rasterize`] for several samples per pixel: each sample's edge values are the centre's
 /// plus a constant per sample and edge; pixels are visited where any sample may be inside.
 #[inline]
-fn rasterize_samples<const COUNT: bool>(vis: &VisBuffer, s: &Setup, r: PrimRef, c: &mut Counters) {
+fn rasterize_samples<const COUNT: bool>(
+    vis: &VisBuffer,
+    s: &Setup,
+    r: PrimRef,
+    c: &mut Counters,
+    dirty: &mut Dirty,
+    hidden: impl Fn(i32, i32) -> bool,
+) {
     let n = vis.pattern.count();
     let width = vis.width as usize;
     let deltas = SampleDeltas::new(s, &vis.pattern);
     let plane = s.depth_plane();
-    for_each_pixel(s, deltas.reach, s.min_y, s.max_y, |x, y, e| {
+    for_each_pixel(s, deltas.reach, s.min_y, s.max_y, hidden, |x, y, e| {
         let cell = (y as usize * width + x as usize) * n;
         for (j, es) in deltas.samples(e).enumerate() {
             if s.inside(es) {
-                c.fragments += 1;
-                c.depth_rejected += !vis.test(cell + j, plane.depth(es), r) as u64;
-                if COUNT {
-                    vis.counts.add(cell + j);
-                }
+                depth_test::<COUNT>(vis, cell + j, x, y, plane.depth(es), r, c, dirty);
             }
         }
     });
@@ -546,7 +713,8 @@ mod tests {
                 continue;
             };
             let mut general = Vec::new();
-            for_each_pixel(&s, s.min_edge, s.min_y, s.max_y, |x, y, e| {
+            let never = |_: i32, _: i32| false;
+            for_each_pixel(&s, s.min_edge, s.min_y, s.max_y, never, |x, y, e| {
                 general.push((x, y, e))
             });
             if s.min_x == s.max_x && s.min_y == s.max_y {
@@ -563,6 +731,164 @@ mod tests {
             }
         }
         assert!(small > 4_000, "{small} small triangles");
+    }
+
+    /// Random window-space triangles over a `w` x `h` target: a mix of large ones (up to the
+    /// whole target) and small ones, at random depths in [0, 1] (some spanning most of it), a
+    /// third of them flat at one of three depths give or take a few ulps (near ties).
+    fn random_window_triangles(
+        rng: &mut crate::geometry::rng::Rng,
+        count: usize,
+        w: f32,
+        h: f32,
+    ) -> Vec<[glam::Vec4; 3]> {
+        (0..count)
+            .map(|k| {
+                let size = if k % 4 == 0 {
+                    rng.uniform(8.0, w)
+                } else {
+                    rng.uniform(0.5, 12.0)
+                };
+                let (cx, cy) = (rng.uniform(-4.0, w + 4.0), rng.uniform(-4.0, h + 4.0));
+                let level = [0.25f32, 0.5, 0.75][(rng.next_u64() % 3) as usize];
+                let ulps = (rng.next_u64() % 9) as f32 - 4.0;
+                let z = if k % 3 == 1 {
+                    level + ulps * 6e-8
+                } else {
+                    rng.uniform(0.0, 1.0)
+                };
+                let spread = match k % 21 {
+                    1 | 4 | 10 | 13 | 16 | 19 => 0.0,
+                    0 | 7 | 14 => 1.0,
+                    _ => 0.01,
+                };
+                [0; 3].map(|_| {
+                    glam::Vec4::new(
+                        cx + rng.uniform(-0.5, 0.5) * size,
+                        cy + rng.uniform(-0.5, 0.5) * size,
+                        (z + rng.uniform(-0.5, 0.5) * spread).clamp(0.0, 1.0),
+                        1.0,
+                    )
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn inside_samples_are_no_nearer_than_the_coarse_key() {
+        // The coarse test skips a tile when `nearest_key` is above its bound, which is only
+        // right if no covered sample's interpolated depth lies below that key.
+        let mut rng = crate::geometry::rng::Rng::new(11);
+        let pattern = SamplePattern::standard(4);
+        let mut tested = 0;
+        for tri in random_window_triangles(&mut rng, 4000, 64.0, 48.0) {
+            let Ok(s) = Setup::with_samples(tri, 64, 48, &pattern) else {
+                continue;
+            };
+            let (key, plane) = (nearest_key(&s), s.depth_plane());
+            let deltas = SampleDeltas::new(&s, &pattern);
+            for_each_pixel(
+                &s,
+                deltas.reach,
+                s.min_y,
+                s.max_y,
+                |_, _| false,
+                |x, y, e| {
+                    for es in deltas.samples(e).filter(|&es| s.inside(es)) {
+                        let z = plane.depth(es);
+                        assert!(ordered(z) >= key, "({x}, {y}): {z} below the key of {s:?}");
+                        tested += 1;
+                    }
+                },
+            );
+        }
+        assert!(tested > 100_000, "{tested} samples");
+    }
+
+    /// What the shader of these tests would be, were it run (rasterization only here).
+    struct Unused;
+    impl super::super::draw::FragmentShader for Unused {
+        fn shade(&self, _: &super::super::draw::Fragment) -> glam::Vec3 {
+            glam::Vec3::ZERO
+        }
+    }
+
+    #[test]
+    fn coarse_skipping_changes_no_sample() {
+        // The same overlapping triangles rasterized with the coarse test (maps off) and
+        // without it (fragment counts on): every cell ends the same, and the coarse run
+        // skipped triangles and tested fewer fragments.
+        use super::super::{bin, clip, draw, vertex};
+        let (w, h) = (96u32, 64u32);
+        let mut rng = crate::geometry::rng::Rng::new(5);
+        // First near ties in one chunk, in submission order: the whole target covered at a
+        // depth a few ulps behind 0.5, then small flat triangles a few ulps either side of
+        // it (those in front must not be skipped). Then several chunks of random triangles,
+        // which run out of submission order (nearest first).
+        let (wf, hf) = (w as f32, h as f32);
+        let flat = |x: f32, y: f32, z: f32| glam::Vec4::new(x, y, z, 1.0);
+        let behind = 0.5 + 3.0 * f32::EPSILON / 2.0;
+        let mut tris = Vec::new();
+        for _ in 0..300 {
+            tris.push([
+                flat(-1.0, -1.0, behind),
+                flat(wf + 1.0, -1.0, behind),
+                flat(-1.0, hf + 1.0, behind),
+            ]);
+            tris.push([
+                flat(wf + 1.0, -1.0, behind),
+                flat(wf + 1.0, hf + 1.0, behind),
+                flat(-1.0, hf + 1.0, behind),
+            ]);
+        }
+        for _ in 0..4000 {
+            let z = 0.5 + ((rng.next_u64() % 9) as f32 - 4.0) * f32::EPSILON / 2.0;
+            let (x, y) = (rng.uniform(0.0, wf), rng.uniform(0.0, hf));
+            let d = rng.uniform(1.0, 6.0);
+            tris.push([flat(x, y, z), flat(x + d, y, z), flat(x, y + d, z)]);
+        }
+        tris.extend(random_window_triangles(&mut rng, 3 * bin::CHUNK, wf, hf));
+        let pos: Vec<glam::Vec4> = tris
+            .iter()
+            .flatten()
+            .map(|p| super::super::setup::from_window(*p, w, h))
+            .collect();
+        let mut vb = vertex::VertexBuffer {
+            varyings: vec![0.0; pos.len()],
+            pos,
+            stride: 1,
+            code: Vec::new(),
+        };
+        vertex::viewport_transform(&mut vb, w, h);
+        assert!(vb.code.iter().all(|&c| c & clip::WINDOW != 0));
+        let idx: Vec<[u32; 3]> = (0..tris.len() as u32)
+            .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+            .collect();
+        let draws = [draw::Draw {
+            vertices: &vb,
+            indices: &idx,
+            shader: &Unused,
+            blend: draw::Blend::Opaque,
+            cull: draw::Cull::None,
+        }];
+        let chunks = bin::bin(&draws);
+        for samples in [1, 4] {
+            let run = |count: bool| {
+                let vis = VisBuffer::with_counts(w, h, samples, count);
+                let out = raster(&draws, &[0], &chunks, &vis, &Probe::off());
+                let cells: Vec<u64> = vis.cells.iter().map(|c| c.load(Relaxed)).collect();
+                (cells, out.counters)
+            };
+            let ((coarse, c), (every, e)) = (run(false), run(true));
+            assert!(coarse == every, "{samples} samples: cells differ");
+            assert_eq!(e.triangles_hidden, 0);
+            assert!(c.triangles_hidden > 500, "{samples} samples: {c:?}");
+            assert!(
+                c.fragments < e.fragments / 2,
+                "{samples} samples: {c:?} {e:?}"
+            );
+            assert_eq!(c.triangles_set_up, e.triangles_set_up);
+        }
     }
 
     #[test]

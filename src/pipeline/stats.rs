@@ -3,7 +3,8 @@
 use std::time::{Duration, Instant};
 
 /// Event counts of one frame. Sums over chunks and rows, so exact for any thread count
-/// (all but [`Counters::depth_rejected`]).
+/// (all but [`Counters::triangles_hidden`], [`Counters::fragments`] and
+/// [`Counters::depth_rejected`], which count what a depth test found when it ran).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Counters {
     pub vertices_shaded: u64,
@@ -18,7 +19,14 @@ pub struct Counters {
     pub triangles_set_up: u64,
     /// Work chunks the triangle stream was cut into.
     pub chunks: u64,
-    /// Samples that passed the edge test (each then depth-tested once).
+    /// Set-up triangles the coarse depth buffer showed hidden, skipped before any sample was
+    /// tested. Like [`Counters::depth_rejected`] this depends on the order chunks ran in.
+    #[serde(default)]
+    pub triangles_hidden: u64,
+    /// Samples that passed the edge test and were depth-tested (each once). Samples in tiles
+    /// the coarse depth buffer showed hidden are not tested, so this too depends on the order
+    /// chunks ran in, except with the profiler's maps on: then every covered sample is
+    /// tested (depth complexity).
     pub fragments: u64,
     /// Opaque fragments that failed the depth test when tested. Unlike the other counts this
     /// depends on the order chunks ran in (nearest first, split between threads).
@@ -46,6 +54,7 @@ impl Counters {
         self.triangles_no_sample += o.triangles_no_sample;
         self.triangles_set_up += o.triangles_set_up;
         self.chunks += o.chunks;
+        self.triangles_hidden += o.triangles_hidden;
         self.fragments += o.fragments;
         self.depth_rejected += o.depth_rejected;
         self.tiles += o.tiles;
