@@ -3,7 +3,7 @@
 //! Threads take [`Chunk`]s in turn; each triangle is classified (culled, inside, clipped), set
 //! up once ([`Setup`]) and every sample it covers (fill rule of [`Setup`]) is depth-tested
 //! against the frame's visibility buffer, except where a coarse depth buffer (a bound per
-//! 8x8-pixel tile, refreshed after every batch of triangles) shows the triangle hidden: far
+//! 4x4-pixel tile, refreshed after every batch of triangles) shows the triangle hidden: far
 //! water behind nearer waves and cloud spheres behind nearer ones are mostly skipped so,
 //! without changing any sample's result.
 //!
@@ -42,7 +42,7 @@ fn unordered(k: u32) -> f32 {
 }
 
 /// Side of a coarse depth tile in pixels (a power of two: tile `(x >> TILE_BITS, y >> TILE_BITS)`).
-const TILE_BITS: u32 = 3;
+const TILE_BITS: u32 = 2;
 
 /// Per sample, the nearest primitive so far and its depth. Sample `j` of pixel `(x, y)` is
 /// cell `(y * width + x) * samples + j`.
@@ -51,7 +51,7 @@ pub struct VisBuffer {
     pub height: u32,
     pub pattern: SamplePattern,
     cells: Vec<AtomicU64>,
-    /// The coarse depth buffer: per 8x8-pixel tile (row-major, `tiles_x` per row), an upper
+    /// The coarse depth buffer: per 4x4-pixel tile (row-major, `tiles_x` per row), an upper
     /// bound of the depth key ([`ordered`]) that every sample of the tile holds. A triangle
     /// whose every sample lies further back than its tiles' bounds would fail the depth test
     /// everywhere, so the rasterizer skips it (or those tiles of it) without touching a cell.
@@ -136,20 +136,19 @@ impl VisBuffer {
     /// Whether the tiles of pixels `(x0..=x1, y0..=y1)` all hide depth `key`.
     #[inline(always)]
     fn occludes_box(&self, x0: i32, y0: i32, x1: i32, y1: i32, key: u32) -> bool {
-        let (t0, t1) = (self.tile(x0, y0), self.tile(x1, y1));
+        let t0 = self.tile(x0, y0);
         let (w, h) = (
-            (x1 >> TILE_BITS) - (x0 >> TILE_BITS),
-            (y1 >> TILE_BITS) - (y0 >> TILE_BITS),
+            ((x1 >> TILE_BITS) - (x0 >> TILE_BITS)) as usize,
+            ((y1 >> TILE_BITS) - (y0 >> TILE_BITS)) as usize,
         );
         match (w, h) {
             (0, 0) => self.occludes(t0, key),
-            _ if w <= 1 && h <= 1 => {
-                let below = t0 + h as usize * self.tiles_x;
-                self.occludes(t0, key)
-                    && self.occludes(t0 + w as usize, key)
-                    && self.occludes(below, key)
-                    && self.occludes(t1, key)
-            }
+            // Boxes of up to 3x3 tiles (small triangles); larger ones are tested per tile
+            // as they are traversed.
+            _ if w <= 2 && h <= 2 => (0..=h).all(|j| {
+                let row = t0 + j * self.tiles_x;
+                (row..=row + w).all(|t| self.occludes(t, key))
+            }),
             _ => false,
         }
     }
@@ -601,7 +600,7 @@ fn rasterize<const COUNT: bool>(
         let (sx, sy) = (sample_x(s.min_x), sample_x(s.min_y));
         fragment(s.min_x, s.min_y, [0, 1, 2].map(|k| s.edge_at(k, sx, sy)));
     } else if s.is_small() {
-        // At most 2x2 tiles, which the caller found not all hidden: test every pixel.
+        // At most 3x3 tiles, which the caller found not all hidden: test every pixel.
         for_each_pixel_small(s, fragment);
     } else {
         for_each_pixel(s, s.min_edge, s.min_y, s.max_y, hidden, fragment);
