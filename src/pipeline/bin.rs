@@ -12,8 +12,11 @@
 use super::clip::WINDOW;
 use super::draw::Draw;
 
-/// Triangles per chunk.
-pub const CHUNK: usize = 1 << 13;
+/// Triangles per chunk: a sphere of the clouds, a quarter row of the 2048-wide ocean grid. Small
+/// chunks make the near-first order finer (a row's middle is nearer than its ends) and let
+/// the coarse depth buffer hide more: at 4 samples, 8192 -> 1024 took the original frame
+/// from 23.3 M to 18.6 M fragments tested.
+pub const CHUNK: usize = 1 << 10;
 
 /// A run of consecutive triangles of one draw.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -828,7 +828,7 @@ mod tests {
         let flat = |x: f32, y: f32, z: f32| glam::Vec4::new(x, y, z, 1.0);
         let behind = 0.5 + 3.0 * f32::EPSILON / 2.0;
         let mut tris = Vec::new();
-        for _ in 0..300 {
+        for _ in 0..100 {
             tris.push([
                 flat(-1.0, -1.0, behind),
                 flat(wf + 1.0, -1.0, behind),
@@ -840,13 +840,14 @@ mod tests {
                 flat(-1.0, hf + 1.0, behind),
             ]);
         }
-        for _ in 0..4000 {
+        for _ in 0..800 {
             let z = 0.5 + ((rng.next_u64() % 9) as f32 - 4.0) * f32::EPSILON / 2.0;
             let (x, y) = (rng.uniform(0.0, wf), rng.uniform(0.0, hf));
             let d = rng.uniform(1.0, 6.0);
             tris.push([flat(x, y, z), flat(x + d, y, z), flat(x, y + d, z)]);
         }
-        tris.extend(random_window_triangles(&mut rng, 3 * bin::CHUNK, wf, hf));
+        assert!(tris.len() <= bin::CHUNK, "the near ties fill one chunk");
+        tris.extend(random_window_triangles(&mut rng, 24 * 1024, wf, hf));
         let pos: Vec<glam::Vec4> = tris
             .iter()
             .flatten()
