@@ -155,3 +155,43 @@ fn back_faces_are_culled_when_asked() {
     assert_eq!(img.pixel(3, 3), [0; 3]);
     assert_eq!(c.triangles_backface, 2);
 }
+
+#[test]
+fn layers_behind_saturated_ones_change_nothing() {
+    // Twelve translucent full quads (alpha 0.875), submitted far to near: the nearest four
+    // leave a transmittance of 0.125^4 = 1/4096, under the 1/1024 beyond which nothing is
+    // shaded, so the eight behind them (white, which would brighten the pixel) are skipped,
+    // whole 4-pixel runs at a time once a run is saturated. Expected: the front-to-back sum
+    // of the nearest four over black, in f32, rounded once.
+    let a = 0.875f32;
+    let colors = [
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.5, 0.5, 0.0],
+    ];
+    let mut layers = Vec::new();
+    for k in 0..12 {
+        // Nearer as k grows; the last four are the coloured ones.
+        let z = 0.9 - 0.05 * k as f32;
+        let color = if k >= 8 { colors[11 - k] } else { [1.0; 3] };
+        layers.push((quad(0.0, 8.0, z, color), Blend::Over, a));
+    }
+    let mut expect = [0f32; 3];
+    let mut t = 1.0f32;
+    for c in colors {
+        for (e, v) in expect.iter_mut().zip(c) {
+            *e += v * a * t;
+        }
+        t *= 1.0 - a;
+    }
+    let expect = expect.map(|v| (v * 255.0).round() as u8);
+    for samples in [1, 4] {
+        let (img, c) = render(&layers, samples);
+        for (x, y) in [(0, 0), (3, 5), (7, 7)] {
+            assert_eq!(img.pixel(x, y), expect, "{samples} samples ({x}, {y})");
+        }
+        // Only the four front layers blended into any sample.
+        assert_eq!(c.blended_samples, (4 * W * H * samples) as u64);
+    }
+}

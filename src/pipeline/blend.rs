@@ -22,7 +22,7 @@
 use super::clip::{classify, Clipped};
 use super::draw::{padded, triangle_ref, Blend, ClippedTri, PrimRef, Prims};
 use super::probe::{classify_output, Probe, Span};
-use super::raster::{fan_pieces, for_each_pixel, set_up, SampleDeltas, VisBuffer};
+use super::raster::{fan_pieces, for_each_pixel, set_up, SampleDeltas, VisBuffer, TILE_BITS};
 use super::resolve::to_unorm8;
 use super::setup::Setup;
 use super::shade::Shader;
@@ -215,6 +215,17 @@ fn blend_band(
     let y1 = (y0 + BAND).min(vis.height) as i32 - 1;
     // Per sample of the band: accumulated colour and transmittance.
     let mut acc = vec![(glam::Vec3::ZERO, 1.0f32); colors.len()];
+    // Per run of each band row that the traversal asks about (the rasterizer's coarse tiles,
+    // 4 pixels): how many of its samples still show through. Runs with none are skipped
+    // whole; their samples would each be skipped anyway, uncounted, so nothing changes.
+    let segs = width.div_ceil(1 << TILE_BITS);
+    let live: Vec<std::cell::Cell<u32>> = (0..colors.len() / (width * n) * segs)
+        .map(|k| {
+            let x0 = (k % segs) << TILE_BITS;
+            std::cell::Cell::new((((x0 + (1 << TILE_BITS)).min(width) - x0) * n) as u32)
+        })
+        .collect();
+    let seg = |x: i32, py: i32| (py as u32 - y0) as usize * segs + (x as usize >> TILE_BITS);
     // With maps: the pixels (band-relative) the current triangle blended into.
     let mut touched: Vec<usize> = Vec::new();
     for &r in list.iter().rev() {
@@ -228,13 +239,12 @@ fn blend_band(
             continue;
         }
         let plane = s.depth_plane();
-        // No coarse skipping: blended draws' fragments are counted in the maps as they are.
         for_each_pixel(
             &s,
             deltas.reach,
             ra,
             rb,
-            |_, _| false,
+            |x, py| live[seg(x, py)].get() == 0,
             |x, py, e| {
                 let pixel = py as usize * width + x as usize;
                 let local = ((py as u32 - y0) as usize * width + x as usize) * n;
@@ -271,6 +281,10 @@ fn blend_band(
                         *col += src * *t;
                         *t *= 1.0 - a;
                         c.blended_samples += 1;
+                        if *t < OPAQUE_ENOUGH {
+                            let l = &live[seg(x, py)];
+                            l.set(l.get() - 1);
+                        }
                     }
                 }
             },

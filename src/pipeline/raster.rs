@@ -42,7 +42,7 @@ fn unordered(k: u32) -> f32 {
 }
 
 /// Side of a coarse depth tile in pixels (a power of two: tile `(x >> TILE_BITS, y >> TILE_BITS)`).
-const TILE_BITS: u32 = 2;
+pub(super) const TILE_BITS: u32 = 2;
 
 /// Per sample, the nearest primitive so far and its depth. Sample `j` of pixel `(x, y)` is
 /// cell `(y * width + x) * samples + j`.
