@@ -230,15 +230,24 @@ pub struct RasterOut {
 }
 
 impl RasterOut {
+    /// A worker's result, tracking the coarse tiles of `vis`.
     fn new(vis: &VisBuffer) -> Self {
         RasterOut {
-            clipped: Vec::new(),
-            counters: Counters::default(),
-            spans: Vec::new(),
             dirty: Dirty {
                 bits: vec![0; vis.zmax.len().div_ceil(64)],
                 list: Vec::new(),
             },
+            ..Self::empty()
+        }
+    }
+
+    /// An empty result to merge into (no tiles of its own to track).
+    fn empty() -> Self {
+        RasterOut {
+            clipped: Vec::new(),
+            counters: Counters::default(),
+            spans: Vec::new(),
+            dirty: Dirty::default(),
         }
     }
 
@@ -277,7 +286,7 @@ pub fn raster(
                 o
             },
         )
-        .reduce(|| RasterOut::new(vis), RasterOut::merge);
+        .reduce(RasterOut::empty, RasterOut::merge);
     out.clipped.sort_unstable_by_key(|c| c.r);
     probe.record(std::mem::take(&mut out.spans));
     out
