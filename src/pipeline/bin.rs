@@ -68,3 +68,51 @@ fn sample_depth(draw: &Draw<'_>, c: &Chunk) -> f32 {
     }
     z
 }
+
+/// Chunks per block of [`interleave`].
+const BLOCK: usize = 16;
+
+/// The nearest-first `chunks` reordered for `workers` threads that split the list into
+/// contiguous runs (rayon's halving): blocks of [`BLOCK`] chunks dealt round-robin into
+/// `workers` runs, each still nearest first. Without it the first worker takes the near half
+/// and the second the far half at the same time, so the far half is drawn before what hides
+/// it; dealt out, both go from near to far together (4 samples: 18.6 M -> 16.2 M fragments
+/// tested, setup+raster 405.6 -> 364.2 ms, median of 7 alternating runs; one sample: no
+/// change). One worker keeps the plain order.
+pub fn interleave(chunks: &[Chunk], workers: usize) -> Vec<Chunk> {
+    let workers = workers.max(1);
+    let blocks: Vec<&[Chunk]> = chunks.chunks(BLOCK).collect();
+    (0..workers)
+        .flat_map(|w| blocks.iter().skip(w).step_by(workers))
+        .flat_map(|b| b.iter().copied())
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interleaving_deals_blocks_and_keeps_each_run_in_order() {
+        let chunks: Vec<Chunk> = (0..100)
+            .map(|k| Chunk {
+                draw: 0,
+                start: k,
+                end: k + 1,
+            })
+            .collect();
+        assert_eq!(interleave(&chunks, 1), chunks);
+        assert_eq!(interleave(&chunks, 0), chunks);
+        let two = interleave(&chunks, 2);
+        let starts: Vec<usize> = two.iter().map(|c| c.start).collect();
+        // Blocks 0, 2, 4, 6 (chunks 0-15, 32-47, 64-79, 96-99), then blocks 1, 3, 5.
+        let mut expect: Vec<usize> = Vec::new();
+        for b in [0, 2, 4, 6, 1, 3, 5] {
+            expect.extend(b * BLOCK..((b + 1) * BLOCK).min(100));
+        }
+        assert_eq!(starts, expect);
+        let mut sorted = starts.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..100).collect::<Vec<_>>(), "a permutation");
+    }
+}

@@ -260,8 +260,8 @@ impl RasterOut {
 }
 
 /// Rasterizes every chunk, in parallel. Chunks are split between threads in contiguous runs
-/// (rayon's halving), so threads work on distant parts of the stream and rarely write the
-/// same cache lines.
+/// (rayon's halving) of the order [`interleave`](super::bin::interleave) deals them into, so
+/// each thread goes from near to far and threads work on different blocks of the stream.
 pub fn raster(
     draws: &[Draw<'_>],
     bases: &[usize],
@@ -269,7 +269,8 @@ pub fn raster(
     vis: &VisBuffer,
     probe: &Probe,
 ) -> RasterOut {
-    let mut out = chunks
+    let order = super::bin::interleave(chunks, rayon::current_num_threads());
+    let mut out = order
         .par_iter()
         .fold(
             || RasterOut::new(vis),
