@@ -76,7 +76,7 @@ const BLOCK: usize = 16;
 /// contiguous runs (rayon's halving): blocks of [`BLOCK`] chunks dealt round-robin into
 /// `workers` runs, each still nearest first. Without it the first worker takes the near half
 /// and the second the far half at the same time, so the far half is drawn before what hides
-/// it; dealt out, both go from near to far together (4 samples: 18.6 M -> 16.2 M fragments
+/// it; dealt out, both go from near to far together (4 samples: 18.6 M -> 16.2-16.6 M fragments
 /// tested, setup+raster 405.6 -> 364.2 ms, median of 7 alternating runs; one sample: no
 /// change). One worker keeps the plain order.
 pub fn interleave(chunks: &[Chunk], workers: usize) -> Vec<Chunk> {
