@@ -20,7 +20,7 @@
 //! default scene, 4 rows more.)
 
 use super::clip::{classify, Clipped};
-use super::draw::{padded, triangle_ref, Blend, ClippedTri, PrimRef, Prims};
+use super::draw::{triangle_ref, Blend, ClippedTri, PrimRef, Prims};
 use super::probe::{classify_output, Probe, Span};
 use super::raster::{fan_pieces, for_each_pixel, set_up, SampleDeltas, VisBuffer, TILE_BITS};
 use super::resolve::to_unorm8;
@@ -169,7 +169,7 @@ fn bin_run(
         let idx = draw.indices.triangle(t).map(|i| i as usize);
         let codes = idx.map(|i| vb.code[i]);
         let clip = || idx.map(|i| vb.clip_position(i, width, height));
-        match classify(codes, clip, || idx.map(|i| padded(vb.varyings(i)))) {
+        match classify(codes, clip, || idx.map(|i| vb.varyings_padded(i))) {
             Clipped::Culled => c.triangles_culled += 1,
             Clipped::Inside => {
                 if let Some(s) = set_up(idx.map(|i| vb.pos[i]), vis, c) {

@@ -190,21 +190,16 @@ impl<'a> Prims<'a> {
         &self.clipped[i]
     }
 
-    /// Draw number, window positions and varyings of the three corners (of a primitive that
-    /// the rasterizer kept, so all three are in window form).
+    /// Draw number, window positions and varyings (padded to [`MAX_VARYINGS`]) of the three
+    /// corners (of a primitive that the rasterizer kept, so all three are in window form).
     #[inline]
-    pub fn fetch(&self, r: PrimRef) -> (usize, [Vec4; 3], [&[f32]; 3]) {
+    pub fn fetch(&self, r: PrimRef) -> (usize, [Vec4; 3], [[f32; MAX_VARYINGS]; 3]) {
         if is_clipped(r) {
             let c = self.clipped_tri(r);
-            let stride = self.draws[c.draw as usize].vertices.stride;
             (
                 c.draw as usize,
                 [c.v[0].pos, c.v[1].pos, c.v[2].pos],
-                [
-                    &c.v[0].var[..stride],
-                    &c.v[1].var[..stride],
-                    &c.v[2].var[..stride],
-                ],
+                [c.v[0].var, c.v[1].var, c.v[2].var],
             )
         } else {
             let (d, t) = self.locate(r);
@@ -214,7 +209,11 @@ impl<'a> Prims<'a> {
             (
                 d,
                 [vb.pos[a], vb.pos[b], vb.pos[c]],
-                [vb.varyings(a), vb.varyings(b), vb.varyings(c)],
+                [
+                    vb.varyings_padded(a),
+                    vb.varyings_padded(b),
+                    vb.varyings_padded(c),
+                ],
             )
         }
     }

@@ -17,7 +17,7 @@
 
 use super::bin::Chunk;
 use super::clip::{classify, ClipVertex, Clipped};
-use super::draw::{padded, triangle_ref, ClippedTri, Draw, PrimRef, NONE, PIECE_BITS};
+use super::draw::{triangle_ref, ClippedTri, Draw, PrimRef, NONE, PIECE_BITS};
 use super::probe::{FragmentCounts, Probe, Span};
 use super::setup::{sample_x, to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
@@ -356,7 +356,7 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
     let idx = tri.map(|i| i as usize);
     let codes = idx.map(|i| vb.code[i]);
     let clip = || idx.map(|i| vb.clip_position(i, width, height));
-    match classify(codes, clip, || idx.map(|i| padded(vb.varyings(i)))) {
+    match classify(codes, clip, || idx.map(|i| vb.varyings_padded(i))) {
         Clipped::Culled => c.triangles_culled += 1,
         Clipped::Inside => {
             let pos = idx.map(|i| vb.pos[i]);

@@ -6,7 +6,7 @@
 //! background shader. Bands of rows are shaded in parallel, each colour quantized to 8 bits
 //! per sample as it is shaded (see [`super::resolve::to_unorm8`]).
 
-use super::draw::{padded, Blend, Fragment, PrimRef, Prims, NONE};
+use super::draw::{Blend, Fragment, PrimRef, Prims, NONE};
 use super::probe::{classify_output, Probe, Span};
 use super::raster::VisBuffer;
 use super::resolve::to_unorm8;
@@ -284,8 +284,8 @@ impl Shader {
             let s = Setup::with_samples(pos, width, height, &vis.pattern)
                 .expect("a kept primitive sets up");
             // Varyings in the setup's corner order.
-            let n = v[0].len();
-            let v = s.order.map(|o| f32x8::new(padded(v[o])));
+            let n = prims.draws[d].vertices.stride;
+            let v = s.order.map(|o| f32x8::new(v[o]));
             self.cached = Some(Current {
                 r,
                 draw: d,

@@ -73,6 +73,21 @@ impl VertexBuffer {
     pub fn varyings(&self, i: usize) -> &[f32] {
         &self.varyings[i * self.stride..(i + 1) * self.stride]
     }
+
+    /// Vertex `i`'s varyings padded with zeros to [`MAX_VARYINGS`]. One fixed-width read and a
+    /// select where the buffer allows it: copying a run-time-length slice went through
+    /// `memmove` and stalled the wide load that followed (15 % of shading's fetch in perf).
+    #[inline(always)]
+    pub fn varyings_padded(&self, i: usize) -> [f32; MAX_VARYINGS] {
+        let start = i * self.stride;
+        match self.varyings.get(start..start + MAX_VARYINGS) {
+            Some(w) => {
+                let w: &[f32; MAX_VARYINGS] = w.try_into().expect("a slice of MAX_VARYINGS");
+                std::array::from_fn(|k| if k < self.stride { w[k] } else { 0.0 })
+            }
+            None => super::draw::padded(self.varyings(i)),
+        }
+    }
 }
 
 /// Shades `count` vertices with `shader(i, varyings_out)` in parallel.
@@ -178,6 +193,31 @@ mod tests {
             let v = zeroed_positions(n);
             assert_eq!(v.len(), n);
             assert!(v.iter().all(|&p| p == Vec4::ZERO && p.x.to_bits() == 0));
+        }
+    }
+
+    #[test]
+    fn padded_varyings_are_the_vertex_own_then_zeros() {
+        // Every stride, and the last vertices, where no full-width read fits.
+        for stride in 0..=MAX_VARYINGS {
+            let vb = run(11, stride, |i, out| {
+                for (k, v) in out.iter_mut().enumerate() {
+                    *v = (i * 10 + k) as f32 + 0.5;
+                }
+                Some(Vec4::ONE)
+            });
+            for i in 0..11 {
+                let p = vb.varyings_padded(i);
+                let want: [f32; MAX_VARYINGS] = std::array::from_fn(|k| {
+                    if k < stride {
+                        (i * 10 + k) as f32 + 0.5
+                    } else {
+                        0.0
+                    }
+                });
+                assert_eq!(p, want, "stride {stride}, vertex {i}");
+                assert_eq!(p, super::super::draw::padded(vb.varyings(i)));
+            }
         }
     }
 }
