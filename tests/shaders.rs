@@ -396,6 +396,62 @@ fn report_cloud_shader_terms_at_hand_computed_points() {
 }
 
 #[test]
+fn report_cloud_shader_in_batches_equals_one_fragment_at_a_time() {
+    use stormsea::pipeline::{Fragment, FragmentShader};
+    use stormsea::shaders::cloud_report::{CloudReportUniforms, TURBULENCE};
+    // The storm preset's uniforms (and a flash) at random fragments, batches of 1 to 8,
+    // turbulence on and off, on the AVX2 and the baseline lane builds: every bit the same.
+    let mut scene = Preset::Storm.scene();
+    scene.lightning.enabled = true;
+    let view = Mat4::look_at_rh(Vec3::new(0.0, 40.0, 200.0), Vec3::ZERO, Vec3::Y);
+    let mut u = CloudReportUniforms::new(&scene, view);
+    assert!(u.flash.is_some());
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let mut checked = 0;
+    for baseline in [false, true] {
+        stormsea::lane::set_baseline_only(baseline);
+        for off in [0, TURBULENCE] {
+            u.off = stormsea::shaders::TermsOff(off);
+            for len in 1..=8 {
+                let data: Vec<[f32; 18]> = (0..len)
+                    .map(|_| std::array::from_fn(|k| next() * if k < 3 { 900.0 } else { 1.0 }))
+                    .collect();
+                let frags: Vec<Fragment> = data
+                    .iter()
+                    .enumerate()
+                    .map(|(k, d)| Fragment {
+                        x: k as u32,
+                        y: 3,
+                        depth: 0.5,
+                        var: &d[..6],
+                        ddx: &d[6..12],
+                        ddy: &d[12..18],
+                    })
+                    .collect();
+                let mut out = vec![glam::Vec4::ZERO; len];
+                u.shade_rgba_many(&frags, &mut out);
+                for (f, o) in frags.iter().zip(&out) {
+                    let one = u.shade_rgba(f);
+                    assert_eq!(
+                        one.to_array().map(f32::to_bits),
+                        o.to_array().map(f32::to_bits)
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    stormsea::lane::set_baseline_only(false);
+    assert_eq!(checked, 2 * 2 * 36);
+}
+
+#[test]
 fn streaky_foam_at_hand_computed_points() {
     use glam::{Mat4, Vec2, Vec3};
     use stormsea::noise::{fbm, HashMode, FRAGMENT_HASH};

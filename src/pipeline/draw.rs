@@ -54,6 +54,9 @@ pub struct Fragment<'a> {
     pub ddy: &'a [f32],
 }
 
+/// Most fragments [`FragmentShader::shade_rgba_many`] takes at once: one lane each.
+pub const BATCH: usize = 8;
+
 /// A fragment shader: returns linear RGB (written to 8 bits as is, no gamma, like the GPU path).
 pub trait FragmentShader: Sync {
     fn shade(&self, frag: &Fragment) -> Vec3;
@@ -66,6 +69,15 @@ pub trait FragmentShader: Sync {
     /// RGB and alpha, for blended draws ([`Blend::Over`]); opaque by default.
     fn shade_rgba(&self, frag: &Fragment) -> Vec4 {
         self.shade(frag).extend(1.0)
+    }
+
+    /// [`FragmentShader::shade_rgba`] for up to [`BATCH`] fragments of one primitive, into
+    /// `out` (as long as `frags`). A shader with a costly term in lanes overrides it; the
+    /// result must equal shading each fragment alone, bit for bit.
+    fn shade_rgba_many(&self, frags: &[Fragment], out: &mut [Vec4]) {
+        for (f, o) in frags.iter().zip(out) {
+            *o = self.shade_rgba(f);
+        }
     }
 }
 

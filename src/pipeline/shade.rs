@@ -6,11 +6,12 @@
 //! background shader. Bands of rows are shaded in parallel, each colour quantized to 8 bits
 //! per sample as it is shaded (see [`super::resolve::to_unorm8`]).
 
-use super::draw::{Blend, Fragment, PrimRef, Prims, NONE};
+use super::draw::{Blend, Fragment, PrimRef, Prims, BATCH, NONE};
 use super::probe::{classify_output, Probe, Span};
 use super::raster::VisBuffer;
 use super::resolve::to_unorm8;
 use super::setup::Setup;
+use super::vertex::MAX_VARYINGS;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 use wide::f32x8;
@@ -277,6 +278,59 @@ impl Shader {
         y: u32,
         depth: f32,
     ) -> Vec4 {
+        let q = self.interpolate(prims, vis, r, x, y);
+        let n = self.cached.as_ref().unwrap().n;
+        let frag = q.fragment(x, y, depth, n);
+        let draw = &prims.draws[self.cached.as_ref().unwrap().draw];
+        match draw.blend {
+            Blend::Opaque => draw.shader.shade(&frag).extend(1.0),
+            Blend::Over => draw.shader.shade_rgba(&frag),
+        }
+    }
+
+    /// [`Shader::shade`] for up to [`BATCH`] pixels `(x, y, depth)` of primitive `r`, into
+    /// `out`: the same colours, with the shader given them all at once
+    /// ([`FragmentShader::shade_rgba_many`](super::FragmentShader::shade_rgba_many)).
+    pub(super) fn shade_many(
+        &mut self,
+        prims: &Prims<'_>,
+        vis: &VisBuffer,
+        r: PrimRef,
+        at: &[(u32, u32, f32)],
+        out: &mut [Vec4],
+    ) {
+        debug_assert!(at.len() <= BATCH && out.len() == at.len());
+        let mut qs = [Interpolated::default(); BATCH];
+        for (q, &(x, y, _)) in qs.iter_mut().zip(at) {
+            *q = self.interpolate(prims, vis, r, x, y);
+        }
+        let Current { n, draw, .. } = *self.cached.as_ref().unwrap();
+        let draw = &prims.draws[draw];
+        let frags: [Fragment<'_>; BATCH] = std::array::from_fn(|k| {
+            let (x, y, depth) = at.get(k).copied().unwrap_or_default();
+            qs[k].fragment(x, y, depth, n)
+        });
+        match draw.blend {
+            Blend::Opaque => {
+                for (f, o) in frags.iter().zip(out) {
+                    *o = draw.shader.shade(f).extend(1.0);
+                }
+            }
+            Blend::Over => draw.shader.shade_rgba_many(&frags[..at.len()], out),
+        }
+    }
+
+    /// Sets primitive `r` up (unless it is the one kept) and interpolates its varyings and
+    /// their derivatives at pixel `(x, y)`; counts one shader run.
+    #[inline]
+    fn interpolate(
+        &mut self,
+        prims: &Prims<'_>,
+        vis: &VisBuffer,
+        r: PrimRef,
+        x: u32,
+        y: u32,
+    ) -> Interpolated {
         let (width, height) = (vis.width, vis.height);
         self.invocations += 1;
         if self.cached.as_ref().map(|c| c.r) != Some(r) {
@@ -294,14 +348,7 @@ impl Shader {
                 v,
             });
         }
-        let Current {
-            draw: d,
-            setup: s,
-            n,
-            v,
-            ..
-        } = self.cached.as_ref().unwrap();
-        let n = *n;
+        let Current { setup: s, v, .. } = self.cached.as_ref().unwrap();
         // Edge values at the centre, stepped exactly to the quad's other column and row.
         let edges = s.edges_from(x as i32, y as i32);
         let e = edges.map(|ed| ed.origin);
@@ -325,19 +372,31 @@ impl Shader {
         };
         let ddx = other(|e| e.step_x, sgx, sgx as f32);
         let ddy = other(|e| e.step_y, sgy, sgy as f32);
-        let (var, ddx, ddy) = (var.to_array(), ddx.to_array(), ddy.to_array());
-        let frag = Fragment {
+        Interpolated {
+            var: var.to_array(),
+            ddx: ddx.to_array(),
+            ddy: ddy.to_array(),
+        }
+    }
+}
+
+/// Varyings and their derivatives at one pixel.
+#[derive(Clone, Copy, Default)]
+struct Interpolated {
+    var: [f32; MAX_VARYINGS],
+    ddx: [f32; MAX_VARYINGS],
+    ddy: [f32; MAX_VARYINGS],
+}
+
+impl Interpolated {
+    fn fragment(&self, x: u32, y: u32, depth: f32, n: usize) -> Fragment<'_> {
+        Fragment {
             x,
             y,
             depth,
-            var: &var[..n],
-            ddx: &ddx[..n],
-            ddy: &ddy[..n],
-        };
-        let shader = prims.draws[*d].shader;
-        match prims.draws[*d].blend {
-            Blend::Opaque => shader.shade(&frag).extend(1.0),
-            Blend::Over => shader.shade_rgba(&frag),
+            var: &self.var[..n],
+            ddx: &self.ddx[..n],
+            ddy: &self.ddy[..n],
         }
     }
 }

@@ -18,7 +18,7 @@ pub struct CloudVertexUniforms {
 }
 
 /// Varyings of cloud_light.vert.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CloudVaryings {
     pub view_pos: Vec3,
     pub view_normal: Vec3,

@@ -20,7 +20,9 @@
 use super::cloud::CloudVaryings;
 use super::lightning::Flash;
 use super::{mix3, smoothstep, TermsOff};
-use crate::noise::of_noise3;
+use crate::lane::Lane;
+use crate::noise::of_noise3_lanes;
+use crate::pipeline::draw::BATCH;
 use crate::pipeline::{Fragment, FragmentShader};
 use crate::scene::Scene;
 use glam::{Mat4, Vec3, Vec4};
@@ -93,14 +95,45 @@ impl CloudReportUniforms {
 /// Turbulence in `[0, 1]`: normalized fbm of `ofNoise(x, y, z)`, octaves doubling in
 /// frequency and halving in weight.
 pub fn turbulence(p: Vec3, octaves: u32) -> f32 {
-    let (mut sum, mut norm, mut amp, mut q) = (0.0, 0.0, 1.0, p);
+    turbulence_lanes(p.x, p.y, p.z, octaves)
+}
+
+/// [`turbulence`] lane by lane: the one copy of the formula (lanes give the scalar bits).
+#[inline(always)]
+fn turbulence_lanes<L: Lane>(x: L, y: L, z: L, octaves: u32) -> L {
+    let (mut sum, mut norm, mut amp) = (L::splat(0.0), 0.0f32, 1.0f32);
+    let mut q = (x, y, z);
     for _ in 0..octaves {
-        sum += amp * of_noise3(q.x, q.y, q.z);
+        sum = sum + L::splat(amp) * of_noise3_lanes(q.0, q.1, q.2);
         norm += amp;
         amp *= 0.5;
-        q *= 2.0;
+        q = (
+            q.0 * L::splat(2.0),
+            q.1 * L::splat(2.0),
+            q.2 * L::splat(2.0),
+        );
     }
-    sum / norm
+    sum / L::splat(norm)
+}
+
+crate::lane::simd_kernel! {
+    /// [`turbulence`] of eight points at once (the 3D noise is most of this shader's cost).
+    fn turbulence8(p: &[Vec3; BATCH], octaves: u32, out: &mut [f32; BATCH]) => turbulence8_lanes
+}
+
+#[inline(always)]
+fn turbulence8_lanes<L: Lane>(p: &[Vec3; BATCH], octaves: u32, out: &mut [f32; BATCH]) {
+    for k0 in (0..BATCH).step_by(L::LANES) {
+        let lanes = |f: fn(&Vec3) -> f32| {
+            let mut a = L::Array::default();
+            for (l, v) in a.as_mut().iter_mut().enumerate() {
+                *v = f(&p[k0 + l]);
+            }
+            L::from_array(a)
+        };
+        let t = turbulence_lanes(lanes(|v| v.x), lanes(|v| v.y), lanes(|v| v.z), octaves);
+        out[k0..k0 + L::LANES].copy_from_slice(t.to_array().as_ref());
+    }
 }
 
 /// The shader's terms at one fragment.
@@ -125,14 +158,26 @@ pub fn cloud_report_terms(
     ddx_pos: Vec3,
     ddy_pos: Vec3,
 ) -> CloudReportTerms {
-    let off = u.off;
     let world = u.inv_view.transform_point3(v.view_pos);
-    // Off: a uniform turbulence of one half.
-    let turb = if off.on(TURBULENCE) {
+    let turb = if u.off.on(TURBULENCE) {
         turbulence(world * u.noise_scale, u.octaves)
     } else {
         0.5
     };
+    terms_with(u, v, ddx_pos, ddy_pos, world, turb)
+}
+
+/// The terms given the world position and the turbulence there (0.5 with the term off).
+#[inline]
+fn terms_with(
+    u: &CloudReportUniforms,
+    v: &CloudVaryings,
+    ddx_pos: Vec3,
+    ddy_pos: Vec3,
+    world: Vec3,
+    turb: f32,
+) -> CloudReportTerms {
+    let off = u.off;
     let density = smoothstep(u.density[0], u.density[1], turb);
     let to_eye = (-v.view_pos).normalize_or_zero();
     let directional = if off.on(DIRECTIONAL) {
@@ -191,8 +236,34 @@ impl FragmentShader for CloudReportUniforms {
 
     fn shade_rgba(&self, f: &Fragment) -> Vec4 {
         let v = CloudVaryings::read(f.var);
-        let d = |a: &[f32]| Vec3::new(a[0], a[1], a[2]);
-        let t = cloud_report_terms(self, &v, d(f.ddx), d(f.ddy));
+        let t = cloud_report_terms(self, &v, d3(f.ddx), d3(f.ddy));
         cloud_report_fragment(self, &t)
     }
+
+    /// The turbulence of all fragments in lanes, the rest fragment by fragment.
+    fn shade_rgba_many(&self, frags: &[Fragment], out: &mut [Vec4]) {
+        let mut world = [Vec3::ZERO; BATCH];
+        let mut turb = [0.5; BATCH];
+        let vs: [CloudVaryings; BATCH] = std::array::from_fn(|k| {
+            frags
+                .get(k)
+                .map_or_else(CloudVaryings::default, |f| CloudVaryings::read(f.var))
+        });
+        for (w, v) in world.iter_mut().zip(&vs).take(frags.len()) {
+            *w = self.inv_view.transform_point3(v.view_pos);
+        }
+        if self.off.on(TURBULENCE) {
+            let p = world.map(|w| w * self.noise_scale);
+            turbulence8(&p, self.octaves, &mut turb);
+        }
+        for (k, (f, o)) in frags.iter().zip(out).enumerate() {
+            let t = terms_with(self, &vs[k], d3(f.ddx), d3(f.ddy), world[k], turb[k]);
+            *o = cloud_report_fragment(self, &t);
+        }
+    }
+}
+
+/// The first three values of a varying (or derivative) list as a vector.
+fn d3(a: &[f32]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
 }
