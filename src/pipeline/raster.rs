@@ -660,6 +660,14 @@ fn rasterize_samples<const COUNT: bool>(
     let width = vis.width as usize;
     let deltas = SampleDeltas::new(s, &vis.pattern);
     let plane = s.depth_plane();
+    if s.is_small() && s.max_x - s.min_x < 8 {
+        // At most 3x3 tiles, which the caller found not all hidden: every covered sample.
+        for_each_sample_small(s, &deltas, |x, y, j, es| {
+            let cell = (y as usize * width + x as usize) * n + j;
+            depth_test::<COUNT>(vis, cell, x, y, plane.depth(es), r, c, dirty);
+        });
+        return;
+    }
     for_each_pixel(s, deltas.reach, s.min_y, s.max_y, hidden, |x, y, e| {
         let cell = (y as usize * width + x as usize) * n;
         for (j, es) in deltas.samples(e).enumerate() {
@@ -668,6 +676,47 @@ fn rasterize_samples<const COUNT: bool>(
             }
         }
     });
+}
+
+/// The covered samples of a [`Setup::is_small`] triangle whose pixel box is at most 8 wide,
+/// as [`rasterize_samples`]'s general loop finds them (pixel by pixel, samples in pattern
+/// order): per row and sample, the eight pixels' edge values in `i32` lanes (exact: under
+/// 2^24 at the centres, the sample offsets add under 2^20), the covered ones read from the
+/// lanes' masks. `f(x, y, sample, edge values)`.
+#[inline(always)]
+fn for_each_sample_small(
+    s: &Setup,
+    deltas: &SampleDeltas,
+    mut f: impl FnMut(i32, i32, usize, [i64; 3]),
+) {
+    let edges = s.edges_from(s.min_x, s.min_y);
+    let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
+    let live = lane.simd_lt(i32x8::splat(s.max_x - s.min_x + 1));
+    let along = edges.map(|e| lane * i32x8::splat(e.step_x as i32));
+    let min = s.min_edge.map(|m| i32x8::splat(m as i32));
+    let d = &deltas.delta[..deltas.n];
+    let mut row = edges.map(|e| e.origin);
+    for py in s.min_y..=s.max_y {
+        let mut bits = [0u32; 16];
+        let mut any = 0;
+        for (b, dj) in bits.iter_mut().zip(d) {
+            let inside =
+                |k: usize| (i32x8::splat((row[k] + dj[k]) as i32) + along[k]).simd_ge(min[k]);
+            *b = (live & inside(0) & inside(1) & inside(2)).to_bitmask();
+            any |= *b;
+        }
+        while any != 0 {
+            let px = any.trailing_zeros();
+            for (j, (b, dj)) in bits.iter().zip(d).enumerate() {
+                if b & (1 << px) != 0 {
+                    let e = [0, 1, 2].map(|k| row[k] + px as i64 * edges[k].step_x + dj[k]);
+                    f(s.min_x + px as i32, py, j, e);
+                }
+            }
+            any &= any - 1;
+        }
+        step(&mut row, &edges, |e| e.step_y);
+    }
 }
 
 #[cfg(test)]
@@ -740,6 +789,50 @@ mod tests {
             }
         }
         assert!(small > 4_000, "{small} small triangles");
+    }
+
+    #[test]
+    fn small_multisample_path_finds_the_general_paths_samples() {
+        // As above, for every sample count: the lane path yields exactly the covered samples
+        // (pixel, sample, edge values) of the general loop, in the same order.
+        let mut rng = crate::geometry::rng::Rng::new(11);
+        for count in [2, 4, 8, 16] {
+            let pattern = SamplePattern::standard(count);
+            let mut small = 0;
+            for _ in 0..20_000 {
+                let (cx, cy) = (rng.uniform(-6.0, 30.0), rng.uniform(-6.0, 22.0));
+                let size = rng.uniform(0.0, 7.5);
+                let pos = [0; 3].map(|_| {
+                    glam::Vec4::new(
+                        cx + rng.uniform(-0.5, 0.5) * size,
+                        cy + rng.uniform(-0.5, 0.5) * size,
+                        0.5,
+                        1.0,
+                    )
+                });
+                let Ok(s) = Setup::with_samples(pos, 24, 16, &pattern) else {
+                    continue;
+                };
+                let deltas = SampleDeltas::new(&s, &pattern);
+                let mut general = Vec::new();
+                let never = |_: i32, _: i32| false;
+                for_each_pixel(&s, deltas.reach, s.min_y, s.max_y, never, |x, y, e| {
+                    for (j, es) in deltas.samples(e).enumerate() {
+                        if s.inside(es) {
+                            general.push((x, y, j, es));
+                        }
+                    }
+                });
+                if s.is_small() {
+                    assert!(s.max_x - s.min_x < 8, "{s:?}");
+                    small += 1;
+                    let mut lanes = Vec::new();
+                    for_each_sample_small(&s, &deltas, |x, y, j, e| lanes.push((x, y, j, e)));
+                    assert_eq!(lanes, general, "{count} samples, {s:?}");
+                }
+            }
+            assert!(small > 4_000, "{count}: {small} small triangles");
+        }
     }
 
     /// Random window-space triangles over a `w` x `h` target: a mix of large ones (up to the
