@@ -236,7 +236,7 @@ impl Pending {
         }
         let n = vis.samples();
         let mut rgba = [glam::Vec4::ZERO; BATCH];
-        sh.shade_many(prims, vis, r, &self.at[..len], &mut rgba[..len]);
+        sh.shade_many(prims, r, &self.at[..len], &mut rgba[..len]);
         for (k, rgba) in rgba[..len].iter().enumerate() {
             let (local, mask) = (self.local[k], self.mask[k]);
             if let Some(m) = maps {

@@ -225,6 +225,45 @@ impl Setup {
         })
     }
 
+    /// What shading needs of a triangle the rasterizer kept: the snapped corners in
+    /// counter-clockwise order, their depths and `1/w`, and the area; the same values as
+    /// [`Setup::new`] and [`Setup::with_samples`] give, without the bounds, fill-rule biases
+    /// and coverage test that only rasterization uses (those fields are left empty). `None`
+    /// for a zero area (no kept triangle has one).
+    #[inline(always)]
+    pub fn for_interpolation(win: [Vec4; 3]) -> Option<Setup> {
+        let mut x = win.map(|p| snap(p.x));
+        let mut y = win.map(|p| snap(p.y));
+        let mut z = win.map(|p| p.z);
+        let mut inv_w = win.map(|p| p.w);
+        let mut area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
+        let mut order = [0, 1, 2];
+        if area == 0 {
+            return None;
+        }
+        if area < 0 {
+            x.swap(1, 2);
+            y.swap(1, 2);
+            z.swap(1, 2);
+            inv_w.swap(1, 2);
+            order.swap(1, 2);
+            area = -area;
+        }
+        Some(Setup {
+            x,
+            y,
+            z,
+            inv_w,
+            order,
+            area,
+            min_edge: [0; 3],
+            min_x: 0,
+            min_y: 0,
+            max_x: -1,
+            max_y: -1,
+        })
+    }
+
     /// Setup with samples at offsets between `lo` and `hi` in each pixel; `covered` decides
     /// whether a one-pixel triangle covers any of its samples.
     #[inline(always)]
@@ -404,5 +443,46 @@ impl Setup {
             (p[1] * inv) as f32,
             (p[2] * inv) as f32,
         ])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolation_setup_is_the_rasterizers_where_shading_reads_it() {
+        // Random triangles of every size and winding: wherever rasterization sets one up
+        // (any sample count), shading's lean setup has the same corners, depths, 1/w,
+        // corner order and area.
+        let mut rng = crate::geometry::rng::Rng::new(5);
+        let mut kept = 0;
+        for k in 0..40_000 {
+            let size = if k % 5 == 0 { 60.0 } else { 3.0 };
+            let (cx, cy) = (rng.uniform(-10.0, 74.0), rng.uniform(-10.0, 58.0));
+            let win = [0; 3].map(|_| {
+                Vec4::new(
+                    cx + rng.uniform(-size, size),
+                    cy + rng.uniform(-size, size),
+                    rng.uniform(0.0, 1.0),
+                    rng.uniform(0.01, 2.0),
+                )
+            });
+            for count in [1, 4] {
+                let pattern = SamplePattern::standard(count);
+                let Ok(s) = Setup::with_samples(win, 64, 48, &pattern) else {
+                    continue;
+                };
+                kept += 1;
+                let i = Setup::for_interpolation(win).expect("a set-up triangle has an area");
+                assert_eq!(
+                    (i.x, i.y, i.z, i.inv_w, i.order, i.area),
+                    (s.x, s.y, s.z, s.inv_w, s.order, s.area)
+                );
+            }
+        }
+        assert!(kept > 20_000, "{kept}");
+        let flat = [Vec4::new(1.0, 1.0, 0.5, 1.0); 3];
+        assert!(Setup::for_interpolation(flat).is_none());
     }
 }

@@ -226,7 +226,7 @@ fn shade_span(
                 bg += 1;
                 unorm(background(x, y))
             } else {
-                let c = sh.shade(prims, vis, r, x, y, depth);
+                let c = sh.shade(prims, r, x, y, depth);
                 if let Some((area, class)) = &mut maps {
                     if !any {
                         area[k] = sh.area();
@@ -272,13 +272,12 @@ impl Shader {
     pub(super) fn shade(
         &mut self,
         prims: &Prims<'_>,
-        vis: &VisBuffer,
         r: PrimRef,
         x: u32,
         y: u32,
         depth: f32,
     ) -> Vec4 {
-        let q = self.interpolate(prims, vis, r, x, y);
+        let q = self.interpolate(prims, r, x, y);
         let n = self.cached.as_ref().unwrap().n;
         let frag = q.fragment(x, y, depth, n);
         let draw = &prims.draws[self.cached.as_ref().unwrap().draw];
@@ -294,7 +293,6 @@ impl Shader {
     pub(super) fn shade_many(
         &mut self,
         prims: &Prims<'_>,
-        vis: &VisBuffer,
         r: PrimRef,
         at: &[(u32, u32, f32)],
         out: &mut [Vec4],
@@ -302,7 +300,7 @@ impl Shader {
         debug_assert!(at.len() <= BATCH && out.len() == at.len());
         let mut qs = [Interpolated::default(); BATCH];
         for (q, &(x, y, _)) in qs.iter_mut().zip(at) {
-            *q = self.interpolate(prims, vis, r, x, y);
+            *q = self.interpolate(prims, r, x, y);
         }
         let Current { n, draw, .. } = *self.cached.as_ref().unwrap();
         let draw = &prims.draws[draw];
@@ -323,20 +321,11 @@ impl Shader {
     /// Sets primitive `r` up (unless it is the one kept) and interpolates its varyings and
     /// their derivatives at pixel `(x, y)`; counts one shader run.
     #[inline]
-    fn interpolate(
-        &mut self,
-        prims: &Prims<'_>,
-        vis: &VisBuffer,
-        r: PrimRef,
-        x: u32,
-        y: u32,
-    ) -> Interpolated {
-        let (width, height) = (vis.width, vis.height);
+    fn interpolate(&mut self, prims: &Prims<'_>, r: PrimRef, x: u32, y: u32) -> Interpolated {
         self.invocations += 1;
         if self.cached.as_ref().map(|c| c.r) != Some(r) {
             let (d, pos, v) = prims.fetch(r);
-            let s = Setup::with_samples(pos, width, height, &vis.pattern)
-                .expect("a kept primitive sets up");
+            let s = Setup::for_interpolation(pos).expect("a kept primitive has an area");
             // Varyings in the setup's corner order.
             let n = prims.draws[d].vertices.stride;
             let v = s.order.map(|o| f32x8::new(v[o]));
