@@ -24,6 +24,9 @@ impl crate::pipeline::Indices for OceanGrid {
     fn fill(&self, start: usize, out: &mut [[u32; 3]]) {
         OceanGrid::fill_triangles(self, start, out)
     }
+    fn dropped_run(&self, start: usize, end: usize) -> bool {
+        OceanGrid::dropped_run(self, start, end)
+    }
 }
 
 impl crate::pipeline::Indices for CloudMesh {

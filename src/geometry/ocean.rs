@@ -189,6 +189,29 @@ impl OceanGrid {
         }
     }
 
+    /// Whether every triangle of `start..end` has a dropped corner (maps to the sentinel).
+    /// Conservative: a row's cells that may hold a triangle with all corners stored lie in
+    /// `max(lo, lo') - 1 ..= min(hi, hi') - 1` of its two rows' spans (none when either
+    /// span is empty), and a run touching none of them is dropped whole.
+    pub fn dropped_run(&self, start: usize, end: usize) -> bool {
+        if start >= end {
+            return true;
+        }
+        let cells = (self.n - 1) as usize;
+        let (first, last) = (start / 2, (end - 1) / 2);
+        (first / cells..=last / cells).all(|cz| {
+            let (r0, r1) = (self.spans[cz], self.spans[cz + 1]);
+            let c0 = first.max(cz * cells) - cz * cells;
+            let c1 = last.min(cz * cells + cells - 1) - cz * cells;
+            if r0.is_empty() || r1.is_empty() {
+                return true;
+            }
+            let lo = r0.lo.max(r1.lo) as i64 - 1;
+            let hi = r0.hi.min(r1.hi) as i64 - 1;
+            hi < lo || (c1 as i64) < lo || (c0 as i64) > hi
+        })
+    }
+
     /// Builds the grid and applies stage 1 at time `t0` to every vertex.
     pub fn build(scene: &Scene) -> Self {
         Self::build_where(scene, |_, _| true)
@@ -338,4 +361,66 @@ pub fn displacement_bounds(scene: &Scene) -> (f32, f32) {
     let vertical = (a * 1.2 + 3.0 * chop) * hm_max + a * 1.1 + 0.7 * chop;
     let horizontal = 0.25 * 1.15 * lam / (5.0 * TAU);
     (vertical * 1.1 + 1.0, horizontal * 1.1 + 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dropped_runs_hold_only_triangles_with_a_dropped_corner() {
+        // Random spans per row (some empty, some the whole row), random runs: a run called
+        // dropped has a sentinel corner in every triangle, and runs inside empty rows are
+        // found dropped.
+        let mut rng = crate::geometry::rng::Rng::new(9);
+        let n = 40u32;
+        let mut found = 0;
+        for _ in 0..200 {
+            let mut offset = 0;
+            let spans: Vec<RowSpan> = (0..n)
+                .map(|_| {
+                    let (lo, hi) = match rng.uniform(0.0, 4.0) as u32 {
+                        0 => (0, 0),
+                        1 => (0, n),
+                        _ => {
+                            let a = rng.uniform(0.0, n as f32) as u32;
+                            let b = rng.uniform(0.0, n as f32) as u32;
+                            (a.min(b), a.max(b))
+                        }
+                    };
+                    let s = RowSpan { lo, hi, offset };
+                    offset += hi - lo;
+                    s
+                })
+                .collect();
+            let grid = OceanGrid {
+                n,
+                l: 10.0,
+                spans,
+                heights: vec![0.0; offset as usize],
+                stored: offset,
+            };
+            let total = grid.triangle_count();
+            for _ in 0..50 {
+                let start = rng.uniform(0.0, total as f32) as usize;
+                let len = rng.uniform(1.0, 200.0) as usize;
+                let end = (start + len).min(total);
+                let brute = (start..end).all(|t| grid.triangle(t).contains(&grid.sentinel()));
+                if grid.dropped_run(start, end) {
+                    assert!(
+                        brute,
+                        "run {start}..{end} has a triangle with all corners stored"
+                    );
+                    found += 1;
+                }
+            }
+            // A run within one row whose lower row is empty is dropped.
+            if let Some(z) = (0..n - 1).find(|&z| grid.spans[z as usize].is_empty()) {
+                let cells = (n - 1) as usize;
+                let t0 = 2 * z as usize * cells;
+                assert!(grid.dropped_run(t0, t0 + 2 * cells));
+            }
+        }
+        assert!(found > 500, "{found} dropped runs");
+    }
 }

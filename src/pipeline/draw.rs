@@ -18,6 +18,14 @@ pub trait Indices: Sync {
             *o = self.triangle(start + k);
         }
     }
+
+    /// Whether every triangle of `start..end` is known to use a vertex the vertex stage
+    /// dropped (so clipping culls each of them). `false` when unsure; sources that drop
+    /// vertices in a pattern (the ocean's culled rows) answer for whole runs cheaply.
+    fn dropped_run(&self, start: usize, end: usize) -> bool {
+        let _ = (start, end);
+        false
+    }
 }
 
 impl Indices for [[u32; 3]] {

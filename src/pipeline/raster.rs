@@ -328,6 +328,13 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool>(
     o: &mut RasterOut,
 ) {
     let draw = &draws[ch.draw];
+    if draw.indices.dropped_run(ch.start, ch.end) {
+        // Every triangle would be culled for its dropped vertex: count them so, unfetched.
+        let n = (ch.end - ch.start) as u64;
+        o.counters.triangles_in += n;
+        o.counters.triangles_culled += n;
+        return;
+    }
     let mut batch = [[0u32; 3]; 256];
     for b0 in (ch.start..ch.end).step_by(batch.len()) {
         let batch = &mut batch[..(ch.end - b0).min(256)];
