@@ -195,25 +195,22 @@ fn bin_run(
     out
 }
 
-/// Pixels of one triangle found to blend, shaded [`BATCH`] at a time (the report's cloud
-/// shader runs its 3D noise in lanes), then blended in the order they were found. Each pixel
-/// appears once per triangle, so deferring its blend past the others' changes nothing.
+/// The pixels of one triangle found to blend, shaded [`BATCH`] at a time once its traversal
+/// is done (the report's cloud shader runs its 3D noise in lanes), then blended in the order
+/// they were found. Each pixel appears once per triangle, so deferring its blend past the
+/// others' changes nothing.
 #[derive(Default)]
 struct Pending {
-    len: usize,
     /// Pixel and depth, for the shader.
-    at: [(u32, u32, f32); BATCH],
+    at: Vec<(u32, u32, f32)>,
     /// First sample cell (band-relative), samples to blend, run index in `live`.
-    local: [usize; BATCH],
-    mask: [u32; BATCH],
-    seg: [usize; BATCH],
+    to: Vec<(usize, u32, usize)>,
 }
 
 impl Pending {
     fn push(&mut self, at: (u32, u32, f32), local: usize, mask: u32, seg: usize) {
-        let k = self.len;
-        (self.at[k], self.local[k], self.mask[k], self.seg[k]) = (at, local, mask, seg);
-        self.len += 1;
+        self.at.push(at);
+        self.to.push((local, mask, seg));
     }
 
     /// Shades the pending pixels with triangle `r` and blends them under what is nearer.
@@ -230,33 +227,32 @@ impl Pending {
         touched: &mut Vec<usize>,
         c: &mut Counters,
     ) {
-        let len = std::mem::take(&mut self.len);
-        if len == 0 {
-            return;
-        }
         let n = vis.samples();
-        let mut rgba = [glam::Vec4::ZERO; BATCH];
-        sh.shade_many(prims, r, &self.at[..len], &mut rgba[..len]);
-        for (k, rgba) in rgba[..len].iter().enumerate() {
-            let (local, mask) = (self.local[k], self.mask[k]);
-            if let Some(m) = maps {
-                let p = local / n;
-                m.class[p] |= classify_output(*rgba);
-                touched.push(p);
-            }
-            let a = rgba.w.clamp(0.0, 1.0);
-            let src = rgba.truncate().clamp(glam::Vec3::ZERO, glam::Vec3::ONE) * a;
-            for j in (0..n).filter(|j| mask & (1 << j) != 0) {
-                let (col, t) = &mut acc[local + j];
-                *col += src * *t;
-                *t *= 1.0 - a;
-                c.blended_samples += 1;
-                if *t < OPAQUE_ENOUGH {
-                    let l = &live[self.seg[k]];
-                    l.set(l.get() - 1);
+        for (at, to) in self.at.chunks(BATCH).zip(self.to.chunks(BATCH)) {
+            let mut rgba = [glam::Vec4::ZERO; BATCH];
+            sh.shade_many(prims, r, at, &mut rgba[..at.len()]);
+            for (rgba, &(local, mask, seg)) in rgba.iter().zip(to) {
+                if let Some(m) = maps {
+                    let p = local / n;
+                    m.class[p] |= classify_output(*rgba);
+                    touched.push(p);
+                }
+                let a = rgba.w.clamp(0.0, 1.0);
+                let src = rgba.truncate().clamp(glam::Vec3::ZERO, glam::Vec3::ONE) * a;
+                for j in (0..n).filter(|j| mask & (1 << j) != 0) {
+                    let (col, t) = &mut acc[local + j];
+                    *col += src * *t;
+                    *t *= 1.0 - a;
+                    c.blended_samples += 1;
+                    if *t < OPAQUE_ENOUGH {
+                        let l = &live[seg];
+                        l.set(l.get() - 1);
+                    }
                 }
             }
         }
+        self.at.clear();
+        self.to.clear();
     }
 }
 
@@ -293,7 +289,7 @@ fn blend_band(
     let seg = |x: i32, py: i32| (py as u32 - y0) as usize * segs + (x as usize >> TILE_BITS);
     // With maps: the pixels (band-relative) the current triangle blended into.
     let mut touched: Vec<usize> = Vec::new();
-    // Pixels of the current triangle waiting to be shaded together.
+    // The current triangle's pixels, shaded together after its traversal.
     let mut pending = Pending::default();
     for &r in list.iter().rev() {
         let t = maps.is_some().then(std::time::Instant::now);
@@ -336,19 +332,6 @@ fn blend_band(
                 }
                 if mask != 0 {
                     pending.push((x as u32, py as u32, depth), local, mask, seg(x, py));
-                    if pending.len == BATCH {
-                        pending.flush(
-                            prims,
-                            vis,
-                            sh,
-                            r,
-                            &mut acc,
-                            &live,
-                            &mut maps,
-                            &mut touched,
-                            &mut c,
-                        );
-                    }
                 }
             },
         );

@@ -756,6 +756,20 @@ mod tests {
         assert_eq!(CLEAR >> 32, ordered(1.0) as u64);
     }
 
+    /// A random triangle up to 7.5 pixels across, on or off a 24x16 target, either winding.
+    fn small_triangle(rng: &mut crate::geometry::rng::Rng) -> [glam::Vec4; 3] {
+        let (cx, cy) = (rng.uniform(-6.0, 30.0), rng.uniform(-6.0, 22.0));
+        let size = rng.uniform(0.0, 7.5);
+        [0; 3].map(|_| {
+            glam::Vec4::new(
+                cx + rng.uniform(-0.5, 0.5) * size,
+                cy + rng.uniform(-0.5, 0.5) * size,
+                0.5,
+                1.0,
+            )
+        })
+    }
+
     #[test]
     fn small_and_one_pixel_paths_visit_the_general_paths_pixels() {
         // Random triangles up to 7 pixels across, anywhere on and off a 24x16 target, in both
@@ -764,16 +778,7 @@ mod tests {
         let mut rng = crate::geometry::rng::Rng::new(7);
         let mut small = 0;
         for _ in 0..20_000 {
-            let (cx, cy) = (rng.uniform(-6.0, 30.0), rng.uniform(-6.0, 22.0));
-            let size = rng.uniform(0.0, 7.5);
-            let pos = [0; 3].map(|_| {
-                glam::Vec4::new(
-                    cx + rng.uniform(-0.5, 0.5) * size,
-                    cy + rng.uniform(-0.5, 0.5) * size,
-                    0.5,
-                    1.0,
-                )
-            });
+            let pos = small_triangle(&mut rng);
             let Ok(s) = Setup::new(pos, 24, 16) else {
                 continue;
             };
@@ -807,16 +812,7 @@ mod tests {
             let pattern = SamplePattern::standard(count);
             let mut small = 0;
             for _ in 0..20_000 {
-                let (cx, cy) = (rng.uniform(-6.0, 30.0), rng.uniform(-6.0, 22.0));
-                let size = rng.uniform(0.0, 7.5);
-                let pos = [0; 3].map(|_| {
-                    glam::Vec4::new(
-                        cx + rng.uniform(-0.5, 0.5) * size,
-                        cy + rng.uniform(-0.5, 0.5) * size,
-                        0.5,
-                        1.0,
-                    )
-                });
+                let pos = small_triangle(&mut rng);
                 let Ok(s) = Setup::with_samples(pos, 24, 16, &pattern) else {
                     continue;
                 };

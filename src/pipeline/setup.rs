@@ -232,6 +232,14 @@ impl Setup {
     /// for a zero area (no kept triangle has one).
     #[inline(always)]
     pub fn for_interpolation(win: [Vec4; 3]) -> Option<Setup> {
+        Self::oriented(win)
+    }
+
+    /// The snapped corners, counter-clockwise (two swapped where the area was negative),
+    /// with their depths, `1/w`, order and area; bounds and biases empty. `None` for a zero
+    /// area.
+    #[inline(always)]
+    fn oriented(win: [Vec4; 3]) -> Option<Setup> {
         let mut x = win.map(|p| snap(p.x));
         let mut y = win.map(|p| snap(p.y));
         let mut z = win.map(|p| p.z);
@@ -275,30 +283,8 @@ impl Setup {
         hi: (i64, i64),
         covered: impl Fn(&Setup) -> bool,
     ) -> Result<Setup, Reject> {
-        let mut x = [0i64; 3];
-        let mut y = [0i64; 3];
-        let mut z = [0f32; 3];
-        let mut inv_w = [0f32; 3];
-        for i in 0..3 {
-            let p = win[i];
-            x[i] = snap(p.x);
-            y[i] = snap(p.y);
-            z[i] = p.z;
-            inv_w[i] = p.w;
-        }
-        let mut area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
-        if area == 0 {
-            return Err(Reject::Degenerate);
-        }
-        let mut order = [0, 1, 2];
-        if area < 0 {
-            x.swap(1, 2);
-            y.swap(1, 2);
-            z.swap(1, 2);
-            inv_w.swap(1, 2);
-            order.swap(1, 2);
-            area = -area;
-        }
+        let mut s = Self::oriented(win).ok_or(Reject::Degenerate)?;
+        let (x, y) = (s.x, s.y);
         let (lo_x, hi_x) = (x.iter().min().unwrap(), x.iter().max().unwrap());
         let (lo_y, hi_y) = (y.iter().min().unwrap(), y.iter().max().unwrap());
         // Pixels with a sample in [lo, hi]: ceil((lo - hi_off) / ONE) ..= floor((hi - lo_off) / ONE).
@@ -309,19 +295,8 @@ impl Setup {
         if min_x > max_x || min_y > max_y {
             return Err(Reject::NoSample);
         }
-        let mut s = Setup {
-            x,
-            y,
-            z,
-            inv_w,
-            order,
-            area,
-            min_edge: [0; 3],
-            min_x: min_x as i32,
-            min_y: min_y as i32,
-            max_x: max_x as i32,
-            max_y: max_y as i32,
-        };
+        (s.min_x, s.min_y) = (min_x as i32, min_y as i32);
+        (s.max_x, s.max_y) = (max_x as i32, max_y as i32);
         s.min_edge = [0, 1, 2].map(|k| -s.bias(k));
         if s.min_x == s.max_x && s.min_y == s.max_y && !covered(&s) {
             return Err(Reject::NoSample);
