@@ -159,6 +159,7 @@ pub fn cloud_report_terms(
     ddy_pos: Vec3,
 ) -> CloudReportTerms {
     let world = u.inv_view.transform_point3(v.view_pos);
+    // Off: a uniform turbulence of one half.
     let turb = if u.off.on(TURBULENCE) {
         turbulence(world * u.noise_scale, u.octaves)
     } else {
