@@ -201,11 +201,11 @@ impl OceanGrid {
         let (first, last) = (start / 2, (end - 1) / 2);
         (first / cells..=last / cells).all(|cz| {
             let (r0, r1) = (self.spans[cz], self.spans[cz + 1]);
-            let c0 = first.max(cz * cells) - cz * cells;
-            let c1 = last.min(cz * cells + cells - 1) - cz * cells;
             if r0.is_empty() || r1.is_empty() {
                 return true;
             }
+            let c0 = first.max(cz * cells) - cz * cells;
+            let c1 = last.min(cz * cells + cells - 1) - cz * cells;
             let lo = r0.lo.max(r1.lo) as i64 - 1;
             let hi = r0.hi.min(r1.hi) as i64 - 1;
             hi < lo || (c1 as i64) < lo || (c0 as i64) > hi

@@ -225,21 +225,13 @@ impl Setup {
         })
     }
 
-    /// What shading needs of a triangle the rasterizer kept: the snapped corners in
-    /// counter-clockwise order, their depths and `1/w`, and the area; the same values as
-    /// [`Setup::new`] and [`Setup::with_samples`] give, without the bounds, fill-rule biases
-    /// and coverage test that only rasterization uses (those fields are left empty). `None`
-    /// for a zero area (no kept triangle has one).
+    /// What shading needs of a triangle the rasterizer kept, and the first step of every
+    /// setup: the snapped corners in counter-clockwise order (two swapped where the area was
+    /// negative), their depths and `1/w`, the order and the area. The bounds, fill-rule
+    /// biases and coverage test that only rasterization uses are left empty. `None` for a
+    /// zero area (no kept triangle has one).
     #[inline(always)]
     pub fn for_interpolation(win: [Vec4; 3]) -> Option<Setup> {
-        Self::oriented(win)
-    }
-
-    /// The snapped corners, counter-clockwise (two swapped where the area was negative),
-    /// with their depths, `1/w`, order and area; bounds and biases empty. `None` for a zero
-    /// area.
-    #[inline(always)]
-    fn oriented(win: [Vec4; 3]) -> Option<Setup> {
         let mut x = win.map(|p| snap(p.x));
         let mut y = win.map(|p| snap(p.y));
         let mut z = win.map(|p| p.z);
@@ -283,7 +275,7 @@ impl Setup {
         hi: (i64, i64),
         covered: impl Fn(&Setup) -> bool,
     ) -> Result<Setup, Reject> {
-        let mut s = Self::oriented(win).ok_or(Reject::Degenerate)?;
+        let mut s = Self::for_interpolation(win).ok_or(Reject::Degenerate)?;
         let (x, y) = (s.x, s.y);
         let (lo_x, hi_x) = (x.iter().min().unwrap(), x.iter().max().unwrap());
         let (lo_y, hi_y) = (y.iter().min().unwrap(), y.iter().max().unwrap());
