@@ -4,6 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::Vec3;
+use stormsea::pipeline::vertex::Viewport;
 use stormsea::pipeline::{bin, raster, shade, Only, Prims, Probe};
 use stormsea::render::{Geometry, Shading};
 use stormsea::shaders::background::background;
@@ -28,9 +29,18 @@ fn stages(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("geometry/n2048", |b| b.iter(|| Geometry::build(&s)));
     let geo = Geometry::build(&s);
-    g.bench_function("vertex-ocean/n2048", |b| b.iter(|| geo.ocean_vertices(&s)));
-    g.bench_function("vertex-clouds/100", |b| b.iter(|| geo.cloud_vertices()));
-    let (mut ocean, mut clouds) = (geo.ocean_vertices(&s), geo.cloud_vertices());
+    let vp = Some(Viewport {
+        width: w,
+        height: h,
+    });
+    g.bench_function("vertex-ocean/n2048", |b| {
+        b.iter(|| geo.ocean_vertices(&s, None))
+    });
+    g.bench_function("vertex-ocean-projected/n2048", |b| {
+        b.iter(|| geo.ocean_vertices(&s, vp))
+    });
+    g.bench_function("vertex-clouds/100", |b| b.iter(|| geo.cloud_vertices(None)));
+    let (mut ocean, mut clouds) = (geo.ocean_vertices(&s, None), geo.cloud_vertices(None));
     g.bench_function("viewport/1920x1080", |b| {
         b.iter(|| {
             let mut o = ocean.clone();
@@ -41,7 +51,7 @@ fn stages(c: &mut Criterion) {
     stormsea::pipeline::vertex::viewport_transform(&mut ocean, w, h);
     stormsea::pipeline::vertex::viewport_transform(&mut clouds, w, h);
     let shading = Shading::new(&s, &geo.camera);
-    let bolt = geo.bolt_vertices();
+    let bolt = geo.bolt_vertices(vp);
     let draws = shading.draws(&geo, &ocean, &bolt, &clouds);
     g.bench_function("bin/1920x1080", |b| b.iter(|| bin::bin(&draws)));
     let mut prims = Prims::new(&draws);

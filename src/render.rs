@@ -4,6 +4,7 @@
 use crate::geometry::{lightning, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
 use crate::lane::Lane;
 use crate::output::{heatmap, wireframe, HeatKind, WireLayer};
+use crate::pipeline::vertex::{RowOut, Viewport};
 use crate::pipeline::VertexBuffer;
 use crate::pipeline::{self, timed, Counters, Draw, Probe, StageTimes};
 use crate::scene::{CloudModel, Scene};
@@ -128,37 +129,44 @@ impl Geometry {
         }
     }
 
-    /// The bolt's vertex stage: positions only (one unused varying).
-    pub fn bolt_vertices(&self) -> VertexBuffer {
+    /// The bolt's vertex stage: positions only (one unused varying); projected into
+    /// `viewport` if given.
+    pub fn bolt_vertices(&self, viewport: Option<Viewport>) -> VertexBuffer {
         let vp = self.camera.proj * self.camera.view;
         let pos = &self.bolt.0;
-        pipeline::vertex::run(pos.len(), 1, |i, out| {
+        pipeline::vertex::run(pos.len(), 1, viewport, |i, out| {
             out[0] = 1.0;
             Some(vp * pos[i].extend(1.0))
         })
     }
 
-    /// The ocean's vertex stage.
-    pub fn ocean_vertices(&self, scene: &Scene) -> VertexBuffer {
-        self.ocean_vertices_probed(scene, &Probe::off())
+    /// The ocean's vertex stage; projected into `viewport` if given.
+    pub fn ocean_vertices(&self, scene: &Scene, viewport: Option<Viewport>) -> VertexBuffer {
+        self.ocean_vertices_probed(scene, viewport, &Probe::off())
     }
 
     /// [`Geometry::ocean_vertices`], tracing its rows into `probe`.
-    pub fn ocean_vertices_probed(&self, scene: &Scene, probe: &Probe) -> VertexBuffer {
+    pub fn ocean_vertices_probed(
+        &self,
+        scene: &Scene,
+        viewport: Option<Viewport>,
+        probe: &Probe,
+    ) -> VertexBuffer {
         let (lo, hi) = self.grid.extent();
         let u = OceanVertexUniforms::new(scene, self.camera.view, self.camera.proj, lo, hi);
-        ocean_vertex_stage(&u, &self.grid, probe)
+        ocean_vertex_stage(&u, &self.grid, viewport, probe)
     }
 
-    /// The clouds' vertex stage.
-    pub fn cloud_vertices(&self) -> VertexBuffer {
+    /// The clouds' vertex stage; projected into `viewport` if given.
+    pub fn cloud_vertices(&self, viewport: Option<Viewport>) -> VertexBuffer {
         let u = CloudVertexUniforms {
             view: self.camera.view,
             proj: self.camera.proj,
             normal_matrix: Mat3::from_mat4(self.camera.view),
         };
         let clouds = &self.clouds;
-        pipeline::vertex::run(clouds.vertex_count(), CloudVaryings::COUNT, |i, out| {
+        let count = clouds.vertex_count();
+        pipeline::vertex::run(count, CloudVaryings::COUNT, viewport, |i, out| {
             let (p, nrm) = clouds.vertex(i);
             let (clip, v) = cloud_vertex(&u, p, nrm);
             v.write(out);
@@ -339,8 +347,8 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    /// Stages "geometry", "vertex:ocean", "vertex:clouds" and (with `viewport`) "viewport"
-    /// of `scene` at its own size.
+    /// Stages "geometry", "vertex:ocean" and "vertex:clouds" of `scene` at its own size,
+    /// the vertex stages projecting into the viewport as they go if `viewport`.
     pub fn new(
         scene: &Scene,
         culling: Culling,
@@ -350,15 +358,16 @@ impl Prepared {
     ) -> Self {
         let (width, height) = (scene.frame.width, scene.frame.height);
         let mut times = StageTimes::default();
+        let vp = viewport.then_some(Viewport { width, height });
         let mut geo = timed(&mut times, "geometry", || {
             Geometry::build_with(scene, culling)
         });
-        let mut ocean = timed(&mut times, "vertex:ocean", || {
-            geo.ocean_vertices_probed(scene, probe)
+        let ocean = timed(&mut times, "vertex:ocean", || {
+            geo.ocean_vertices_probed(scene, vp, probe)
         });
         geo.grid.release_heights();
-        let (mut clouds, mut bolt) = timed(&mut times, "vertex:clouds", || {
-            (geo.cloud_vertices(), geo.bolt_vertices())
+        let (clouds, bolt) = timed(&mut times, "vertex:clouds", || {
+            (geo.cloud_vertices(vp), geo.bolt_vertices(vp))
         });
         let mut counters = Counters::default();
         let stored = geo.grid.stored_count();
@@ -367,13 +376,6 @@ impl Prepared {
             - clouds.len()) as u64;
         counters.vertices_shaded = (stored + clouds.len() + bolt.len()) as u64;
         let shading = Shading::new(scene, &geo.camera);
-        if viewport {
-            timed(&mut times, "viewport", || {
-                for vb in [&mut ocean, &mut clouds, &mut bolt] {
-                    pipeline::vertex::viewport_transform(vb, width, height);
-                }
-            });
-        }
         Prepared {
             geometry: geo,
             ocean,
@@ -492,28 +494,33 @@ fn wireframe_view(p: &Prepared) -> Image {
 
 /// The ocean's vertex stage: each stored row span in groups of [`F8`] lanes (the last
 /// group repeats its final vertex in the spare lanes), then the NaN sentinel.
-fn ocean_vertex_stage(u: &OceanVertexUniforms, grid: &OceanGrid, probe: &Probe) -> VertexBuffer {
+fn ocean_vertex_stage(
+    u: &OceanVertexUniforms,
+    grid: &OceanGrid,
+    viewport: Option<Viewport>,
+    probe: &Probe,
+) -> VertexBuffer {
     let mut lens: Vec<usize> = grid.spans.iter().map(|s| s.len()).collect();
     lens.push(1);
     pipeline::vertex::run_rows(
         &lens,
         OceanVaryings::COUNT,
+        viewport,
         RowNoise::default,
-        |rows, z, clip, var| vertex_row(u, grid, rows, z, clip, var),
+        |rows, z, out| vertex_row(u, grid, rows, z, out),
         probe,
     )
 }
 
 crate::lane::simd_kernel! {
     /// The ocean vertex shader over stored row `z` of the grid (`z` past the last row: the
-    /// sentinel), eight vertices at a time.
+    /// sentinel), eight vertices at a time, projected in lanes too where `out` has a viewport.
     fn vertex_row(
         u: &OceanVertexUniforms,
         grid: &OceanGrid,
         rows: &mut RowNoise,
         z: usize,
-        clip: &mut [Vec4],
-        var: &mut [f32],
+        out: RowOut<'_>,
     ) => vertex_row_lanes
 }
 
@@ -523,18 +530,22 @@ fn vertex_row_lanes<L: Lane>(
     grid: &OceanGrid,
     rows: &mut RowNoise,
     z: usize,
-    clip: &mut [Vec4],
-    var: &mut [f32],
+    out: RowOut<'_>,
 ) {
     let Some(span) = grid.spans.get(z) else {
-        clip.fill(Vec4::NAN); // the sentinel
+        // The sentinel.
+        out.pos.fill(Vec4::NAN);
+        if let Some(vp) = out.viewport {
+            vp.project(out.pos, out.code);
+        }
         return;
     };
     let stride = OceanVaryings::COUNT;
-    let last = clip.len().saturating_sub(1);
+    let n = out.pos.len();
+    let last = n.saturating_sub(1);
     let base = span.offset as usize;
-    for k0 in (0..clip.len()).step_by(L::LANES) {
-        let count = L::LANES.min(clip.len() - k0);
+    for k0 in (0..n).step_by(L::LANES) {
+        let count = L::LANES.min(n - k0);
         let k = |j: usize| (k0 + j).min(last);
         let lanes = |f: &dyn Fn(usize) -> f32| {
             let mut a = L::Array::default();
@@ -546,17 +557,27 @@ fn vertex_row_lanes<L: Lane>(
         let xs = lanes(&|i| grid.coord(span.lo + i as u32));
         let ys = lanes(&|i| grid.heights[base + i]);
         let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.coord(z as u32));
+        let (c, code) = match out.viewport {
+            Some(vp) => {
+                let (p, code) = vp.project_lanes(c);
+                (p, Some(code.to_array()))
+            }
+            None => (c, None),
+        };
         let (c, v) = (c.map(L::to_array), v.map(L::to_array));
         for j in 0..count {
             let i = k0 + j;
-            clip[i] = Vec4::new(
+            out.pos[i] = Vec4::new(
                 c[0].as_ref()[j],
                 c[1].as_ref()[j],
                 c[2].as_ref()[j],
                 c[3].as_ref()[j],
             );
             for (m, comp) in v.iter().enumerate() {
-                var[i * stride + m] = comp.as_ref()[j];
+                out.var[i * stride + m] = comp.as_ref()[j];
+            }
+            if let Some(code) = &code {
+                out.code[i] = code.as_ref()[j] as u8;
             }
         }
     }

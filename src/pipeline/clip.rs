@@ -7,6 +7,7 @@
 //! linearly in clip space, which is perspective-correct.
 
 use super::vertex::MAX_VARYINGS;
+use crate::lane::Lane;
 use glam::Vec4;
 
 /// Guard band half-width in NDC units.
@@ -46,29 +47,51 @@ pub const INVALID: u8 = 128;
 /// The outcode of a clip position.
 #[inline]
 pub fn outcode(p: Vec4) -> u8 {
-    if !p.is_finite() {
-        return INVALID;
-    }
-    let mut c = 0;
-    c |= LEFT * (p.x < -p.w) as u8;
-    c |= RIGHT * (p.x > p.w) as u8;
-    c |= BOTTOM * (p.y < -p.w) as u8;
-    c |= TOP * (p.y > p.w) as u8;
-    c |= NEAR * (p.z < -p.w) as u8;
-    c |= FAR * (p.z > p.w) as u8;
+    outcode_lanes::<f32>(p.to_array()) as u8
+}
+
+/// [`outcode`] of each lane's clip position `[x, y, z, w]`, as a whole number in an `f32`
+/// lane: the one formula (the scalar form is its one-lane case), so the vertex stage can
+/// classify eight vertices at once with the same result.
+#[inline(always)]
+pub fn outcode_lanes<L: Lane>(p: [L; 4]) -> L {
+    let [x, y, z, w] = p;
+    let (zero, bit) = (L::splat(0.0), |b: u8| L::splat(b as f32));
+    let nw = -w;
+    let outside = nw.gt_select(x, bit(LEFT), zero)
+        + x.gt_select(w, bit(RIGHT), zero)
+        + nw.gt_select(y, bit(BOTTOM), zero)
+        + y.gt_select(w, bit(TOP), zero)
+        + nw.gt_select(z, bit(NEAR), zero)
+        + z.gt_select(w, bit(FAR), zero);
     // Window form needs what setup needs: inside near, far and the guard band, w > 0.
-    if p.w > 0.0 && planes(p).iter().all(|&d| d >= 0.0) {
-        c |= WINDOW;
-    }
-    c
+    let window = planes_lanes(p)
+        .into_iter()
+        .fold(w.gt_select(zero, bit(WINDOW), zero), |win, d| {
+            d.ge_select(zero, win, zero)
+        });
+    // 0 exactly when every component is finite (inf * 0 is NaN, which fails both tests).
+    let finite = x * zero + y * zero + z * zero + w * zero;
+    let code = outside + window;
+    finite.ge_select(
+        zero,
+        zero.ge_select(finite, code, bit(INVALID)),
+        bit(INVALID),
+    )
 }
 
 /// Plane distances: >= 0 is inside. Near, far, then the guard band (left, right, bottom,
 /// top).
 #[inline]
 pub fn planes(p: Vec4) -> [f32; 6] {
-    let g = GUARD * p.w;
-    [p.z + p.w, p.w - p.z, g + p.x, g - p.x, g + p.y, g - p.y]
+    planes_lanes::<f32>(p.to_array())
+}
+
+/// [`planes`] of each lane.
+#[inline(always)]
+fn planes_lanes<L: Lane>([x, y, z, w]: [L; 4]) -> [L; 6] {
+    let g = L::splat(GUARD) * w;
+    [z + w, w - z, g + x, g - x, g + y, g - y]
 }
 
 /// Classifies a triangle from its vertices' [outcodes](outcode). Only when it

@@ -2,7 +2,7 @@
 //! (vertex buffer, index source, fragment shader) and a background, and returns an image.
 //!
 //! ```text
-//! vertex::run ──> vertex::viewport_transform (outcodes, window positions) ──> bin (chunks,
+//! vertex::run, run_rows (+ viewport: outcodes, window positions) ──> bin (chunks,
 //! near first) ──> raster (clip::classify, setup::Setup, visibility buffer: depth less, ties
 //! by submission order) ──> shade (once per pixel per primitive, quad derivatives, 8 bits per
 //! sample) ──> blend (blended draws in submission order) ──> resolve (samples to pixels)
@@ -54,7 +54,8 @@ pub struct Rasterized {
 }
 
 /// Bins and rasterizes `draws` (stages "bin" and "setup+raster"). Every draw's vertices must
-/// have been through [`vertex::viewport_transform`] for this size.
+/// be projected into this size (by the vertex stage's [`vertex::Viewport`] or
+/// [`vertex::viewport_transform`]).
 pub fn raster_frame(
     draws: &[Draw<'_>],
     target: Target,
@@ -66,7 +67,7 @@ pub fn raster_frame(
         assert_eq!(
             d.vertices.code.len(),
             d.vertices.pos.len(),
-            "draw_frame needs vertex::viewport_transform run on every vertex buffer first"
+            "draw_frame needs every vertex buffer projected into the viewport first"
         );
     }
     let prims = Prims::new(draws);
@@ -153,7 +154,7 @@ pub fn shade_frame(
 }
 
 /// Rasterizes and shades `draws` over `background`: bin, raster, shade, blend, resolve.
-/// Every draw's vertices must have been through [`vertex::viewport_transform`] for this size.
+/// Every draw's vertices must be projected into this size (see [`raster_frame`]).
 pub fn draw_frame(
     draws: &[Draw<'_>],
     background: Background<'_>,

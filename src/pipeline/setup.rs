@@ -10,6 +10,7 @@
 //! Window depth is `z_ndc * 0.5 + 0.5` (glDepthRange 0..1), interpolated linearly in screen
 //! space, as on the GPU.
 
+use crate::lane::Lane;
 use glam::Vec4;
 
 /// Sub-pixel bits of snapped coordinates.
@@ -158,13 +159,21 @@ pub enum Reject {
 /// x and y in pixels (origin top-left, y down) and `z = z_ndc * 0.5 + 0.5`.
 #[inline(always)]
 pub fn to_window(p: Vec4, width: u32, height: u32) -> Vec4 {
-    let iw = 1.0 / p.w;
-    Vec4::new(
-        (p.x * iw * 0.5 + 0.5) * width as f32,
-        (0.5 - p.y * iw * 0.5) * height as f32,
-        p.z * iw * 0.5 + 0.5,
+    Vec4::from_array(to_window_lanes::<f32>(p.to_array(), width, height))
+}
+
+/// [`to_window`] of each lane's clip position: the one formula (the scalar form is its
+/// one-lane case).
+#[inline(always)]
+pub fn to_window_lanes<L: Lane>([x, y, z, w]: [L; 4], width: u32, height: u32) -> [L; 4] {
+    let c = L::splat;
+    let iw = c(1.0) / w;
+    [
+        (x * iw * c(0.5) + c(0.5)) * c(width as f32),
+        (c(0.5) - y * iw * c(0.5)) * c(height as f32),
+        z * iw * c(0.5) + c(0.5),
         iw,
-    )
+    ]
 }
 
 /// The inverse of [`to_window`] (up to rounding), for the rare triangles that need clipping.

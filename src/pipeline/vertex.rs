@@ -1,12 +1,15 @@
 //! Vertex stage: runs a vertex shader over every vertex of a draw, in parallel, into a
-//! [`VertexBuffer`] of clip positions and varyings; then [`viewport_transform`] projects
-//! each position once, for setup, and records where it lies in an outcode.
+//! [`VertexBuffer`] of clip positions and varyings; the viewport transform projects each
+//! position once, for setup, and records where it lies in an outcode. Given a [`Viewport`],
+//! the runners apply it to each worker's vertices as soon as they are shaded (while they are
+//! in cache); [`viewport_transform`] does the same to a buffer afterwards.
 //!
 //! A shader returns `None` for a vertex it culls (for example one that only feeds triangles
 //! wholly outside the frustum); its clip position is stored as NaN and setup drops every
 //! triangle that uses it.
 
 use super::probe::{Probe, Span};
+use crate::lane::Lane;
 use glam::Vec4;
 use rayon::prelude::*;
 
@@ -28,21 +31,55 @@ pub struct VertexBuffer {
     pub code: Vec<u8>,
 }
 
+/// The target size the viewport transform maps into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Viewport {
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Viewport {
+    /// Outcodes of `pos` into `code`, and window positions in place for the vertices that
+    /// have them.
+    #[inline]
+    pub fn project(self, pos: &mut [Vec4], code: &mut [u8]) {
+        for (p, c) in pos.iter_mut().zip(code) {
+            *c = super::clip::outcode(*p);
+            if *c & super::clip::WINDOW != 0 {
+                *p = super::setup::to_window(*p, self.width, self.height);
+            }
+        }
+    }
+
+    /// [`Viewport::project`] of each lane's clip position: the position to store (window
+    /// form where the code has [`WINDOW`](super::clip::WINDOW)) and the outcode as a whole
+    /// number, bit for bit what `project` stores.
+    #[inline(always)]
+    pub fn project_lanes<L: Lane>(self, clip: [L; 4]) -> ([L; 4], L) {
+        let code = super::clip::outcode_lanes(clip);
+        let win = super::setup::to_window_lanes(clip, self.width, self.height);
+        // WINDOW (64) is the highest bit a code holds besides INVALID (128), which comes
+        // alone: codes 64..=127 have it.
+        let (lo, hi) = (L::splat(64.0), L::splat(127.0));
+        let is_window = code.ge_select(
+            lo,
+            hi.ge_select(code, L::splat(1.0), L::splat(0.0)),
+            L::splat(0.0),
+        );
+        let pos = std::array::from_fn(|k| is_window.gt_select(L::splat(0.0), win[k], clip[k]));
+        (pos, code)
+    }
+}
+
 /// The viewport transform, in place and in parallel: outcodes, and window positions for the
 /// vertices that have them.
 pub fn viewport_transform(vb: &mut VertexBuffer, width: u32, height: u32) {
+    let vp = Viewport { width, height };
     vb.code = vec![0; vb.pos.len()];
     vb.pos
         .par_chunks_mut(4096)
         .zip(vb.code.par_chunks_mut(4096))
-        .for_each(|(pos, code)| {
-            for (p, c) in pos.iter_mut().zip(code) {
-                *c = super::clip::outcode(*p);
-                if *c & super::clip::WINDOW != 0 {
-                    *p = super::setup::to_window(*p, width, height);
-                }
-            }
-        });
+        .for_each(|(pos, code)| vp.project(pos, code));
 }
 
 impl VertexBuffer {
@@ -90,31 +127,51 @@ impl VertexBuffer {
     }
 }
 
-/// Shades `count` vertices with `shader(i, varyings_out)` in parallel.
-pub fn run<F>(count: usize, stride: usize, shader: F) -> VertexBuffer
+/// Outcodes for `count` vertices if the stage projects them (`viewport`), else none.
+fn codes_for(viewport: Option<Viewport>, count: usize) -> Vec<u8> {
+    if viewport.is_some() {
+        vec![0; count]
+    } else {
+        Vec::new()
+    }
+}
+
+/// Shades `count` vertices with `shader(i, varyings_out)` in parallel, then (with a
+/// `viewport`) applies [`viewport_transform`] to each worker's share.
+pub fn run<F>(count: usize, stride: usize, viewport: Option<Viewport>, shader: F) -> VertexBuffer
 where
     F: Fn(usize, &mut [f32]) -> Option<Vec4> + Sync,
 {
     assert!(stride <= MAX_VARYINGS, "at most {MAX_VARYINGS} varyings");
     let mut clip = zeroed_positions(count);
     let mut varyings = vec![0.0f32; count * stride];
+    let mut code = codes_for(viewport, count);
     const CHUNK: usize = 4096;
     let st = stride.max(1);
+    let chunk_lens = (0..count).step_by(CHUNK).map(|s| (count - s).min(CHUNK));
+    let codes = split_by_lens(
+        &mut code,
+        chunk_lens.map(|l| l * viewport.is_some() as usize),
+    );
     clip.par_chunks_mut(CHUNK)
         .zip(varyings.par_chunks_mut(CHUNK * st))
+        .zip(codes)
         .enumerate()
-        .for_each(|(c, (clip, var))| {
+        .for_each(|(c, ((clip, var), code))| {
             for (k, out) in clip.iter_mut().enumerate() {
                 let i = c * CHUNK + k;
                 let v = &mut var[k * stride..(k + 1) * stride];
                 *out = shader(i, v).unwrap_or(Vec4::NAN);
+            }
+            if let Some(vp) = viewport {
+                vp.project(clip, code);
             }
         });
     VertexBuffer {
         pos: clip,
         varyings,
         stride,
-        code: Vec::new(),
+        code,
     }
 }
 
@@ -140,35 +197,59 @@ pub fn split_by_lens<T>(buf: &mut [T], lens: impl Iterator<Item = usize>) -> Vec
     out
 }
 
+/// One row of a [`run_rows`] stage's output, for its shader to fill.
+pub struct RowOut<'a> {
+    /// Clip positions; with a viewport, what [`Viewport::project`] makes of them.
+    pub pos: &'a mut [Vec4],
+    /// `stride` varyings per vertex.
+    pub var: &'a mut [f32],
+    /// With a viewport, each vertex's outcode (empty without one).
+    pub code: &'a mut [u8],
+    pub viewport: Option<Viewport>,
+}
+
 /// Shades vertices in consecutive rows of the given lengths (the buffer holds their sum):
-/// the shader gets the row's number and its clip positions and varyings to fill, so it can
-/// shade several vertices at once. Rows run in parallel, each worker with its own `init()`
-/// state; a shader marks a culled vertex by writing a NaN clip position. A tracing probe
-/// gets one span per row.
+/// the shader gets the row's number and its [`RowOut`] to fill, so it can shade several
+/// vertices at once and project them into the `viewport` (if any) while they are in
+/// registers. Rows run in parallel, each worker with its own `init()` state; a shader marks
+/// a culled vertex by writing a NaN clip position. A tracing probe gets one span per row.
 pub fn run_rows<S, I, F>(
     lens: &[usize],
     stride: usize,
+    viewport: Option<Viewport>,
     init: I,
     shader: F,
     probe: &Probe,
 ) -> VertexBuffer
 where
     I: Fn() -> S + Sync,
-    F: Fn(&mut S, usize, &mut [Vec4], &mut [f32]) + Sync,
+    F: Fn(&mut S, usize, RowOut<'_>) + Sync,
 {
     assert!(stride <= MAX_VARYINGS, "at most {MAX_VARYINGS} varyings");
     let count: usize = lens.iter().sum();
     let mut clip = zeroed_positions(count);
     let mut varyings = vec![0.0f32; count * stride];
+    let mut code = codes_for(viewport, count);
     let c_rows = split_by_lens(&mut clip, lens.iter().copied());
     let v_rows = split_by_lens(&mut varyings, lens.iter().map(|&l| l * stride));
+    let o_rows = split_by_lens(
+        &mut code,
+        lens.iter().map(|&l| l * viewport.is_some() as usize),
+    );
     let spans: Vec<Span> = c_rows
         .into_par_iter()
         .zip(v_rows)
+        .zip(o_rows)
         .enumerate()
-        .map_init(&init, |state, (r, (c, v))| {
+        .map_init(&init, |state, (r, ((pos, var), code))| {
             let t = std::time::Instant::now();
-            shader(state, r, c, v);
+            let out = RowOut {
+                pos,
+                var,
+                code,
+                viewport,
+            };
+            shader(state, r, out);
             probe.trace.then(|| Span::since("vertex row", t, None))
         })
         .flatten()
@@ -178,7 +259,7 @@ where
         pos: clip,
         varyings,
         stride,
-        code: Vec::new(),
+        code,
     }
 }
 
@@ -197,10 +278,78 @@ mod tests {
     }
 
     #[test]
+    fn projection_in_lanes_is_the_scalar_projection_bit_for_bit() {
+        // Random clip positions in and around the frustum and guard band, points exactly on
+        // their planes, w of either sign or zero, and non-finite components: eight lanes
+        // store the outcodes and positions the scalar transform stores.
+        use crate::lane::F8;
+        let vp = Viewport {
+            width: 1920,
+            height: 1080,
+        };
+        let mut rng = crate::geometry::rng::Rng::new(3);
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            8.0,
+            -8.0,
+            f32::INFINITY,
+            f32::NAN,
+            1e-30,
+        ];
+        let mut points = Vec::new();
+        for k in 0..40_000 {
+            let w = match k % 5 {
+                0 => 0.0,
+                1 => -rng.uniform(0.0, 10.0),
+                _ => rng.uniform(0.0, 10.0),
+            };
+            // z mostly between near and far, so that many are in window form.
+            let s = w.abs().max(1.0);
+            let mut p = [10.0, 10.0, 1.2].map(|r| rng.uniform(-r, r) * s);
+            if k % 3 == 0 {
+                // On a plane: a component at a multiple of w (1, -1, GUARD, ...).
+                let j = (rng.uniform(0.0, 3.0) as usize).min(2);
+                let m = special[(rng.uniform(0.0, 6.0) as usize).min(5)];
+                p[j] = m * w;
+            }
+            if k % 97 == 0 {
+                let j = (rng.uniform(0.0, 3.0) as usize).min(2);
+                p[j] = special[(rng.uniform(0.0, 9.0) as usize).min(8)];
+            }
+            points.push(Vec4::new(p[0], p[1], p[2], w));
+        }
+        let mut seen_window = 0;
+        for group in points.chunks_exact(8) {
+            let lane = |c: usize| F8::from_array(std::array::from_fn(|j| group[j][c]));
+            let (pos, code) = vp.project_lanes([lane(0), lane(1), lane(2), lane(3)]);
+            let (pos, code) = (pos.map(F8::to_array), code.to_array());
+            let mut want = group.to_vec();
+            let mut want_code = [0u8; 8];
+            vp.project(&mut want, &mut want_code);
+            for j in 0..8 {
+                assert_eq!(code[j] as u8, want_code[j], "code of {:?}", group[j]);
+                assert_eq!(code[j], want_code[j] as f32, "code of {:?}", group[j]);
+                let got = Vec4::new(pos[0][j], pos[1][j], pos[2][j], pos[3][j]);
+                assert_eq!(
+                    got.to_array().map(f32::to_bits),
+                    want[j].to_array().map(f32::to_bits),
+                    "position of {:?}",
+                    group[j]
+                );
+                seen_window += (want_code[j] & super::super::clip::WINDOW != 0) as u32;
+            }
+        }
+        assert!(seen_window > 5_000, "{seen_window} in window form");
+    }
+
+    #[test]
     fn padded_varyings_are_the_vertex_own_then_zeros() {
         // Every stride, and the last vertices, where no full-width read fits.
         for stride in 0..=MAX_VARYINGS {
-            let vb = run(11, stride, |i, out| {
+            let vb = run(11, stride, None, |i, out| {
                 for (k, v) in out.iter_mut().enumerate() {
                     *v = (i * 10 + k) as f32 + 0.5;
                 }
