@@ -91,6 +91,9 @@ pub trait Lane:
     fn gt_select(self, o: Self, t: Self, f: Self) -> Self;
     /// Lane by lane: `if self >= o { t } else { f }`.
     fn ge_select(self, o: Self, t: Self, f: Self) -> Self;
+    /// Whether `lo <= self <= hi` in every lane (false where a lane is NaN): one compare
+    /// and mask test, where checking an array lane by lane cost a scalar loop.
+    fn all_in(self, lo: Self, hi: Self) -> bool;
     fn sqrt(self) -> Self;
     fn sin_cos(self) -> (Self, Self);
     #[inline(always)]
@@ -157,6 +160,10 @@ impl Lane for f32 {
         }
     }
     #[inline(always)]
+    fn all_in(self, lo: Self, hi: Self) -> bool {
+        lo <= self && self <= hi
+    }
+    #[inline(always)]
     fn splat(v: f32) -> Self {
         v
     }
@@ -200,6 +207,10 @@ impl Lane for F8 {
     #[inline(always)]
     fn ge_select(self, o: Self, t: Self, f: Self) -> Self {
         o.simd_le(self).select(t, f)
+    }
+    #[inline(always)]
+    fn all_in(self, lo: Self, hi: Self) -> bool {
+        (lo.simd_le(self) & self.simd_le(hi)).all()
     }
     #[inline(always)]
     fn splat(v: f32) -> Self {

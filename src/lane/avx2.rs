@@ -141,6 +141,12 @@ impl Lane for F8Avx {
         F8Avx(select(m, t.0, f.0))
     }
     #[inline(always)]
+    fn all_in(self, lo: Self, hi: Self) -> bool {
+        let a = avx!(_mm256_cmp_ps::<_CMP_LE_OQ>(lo.0, self.0));
+        let b = avx!(_mm256_cmp_ps::<_CMP_LE_OQ>(self.0, hi.0));
+        avx!(_mm256_movemask_ps(_mm256_and_ps(a, b))) == 0xff
+    }
+    #[inline(always)]
     fn sqrt(self) -> Self {
         F8Avx(avx!(_mm256_sqrt_ps(self.0)))
     }
@@ -253,6 +259,18 @@ mod tests {
         same(Lane::max(x, y), Lane::max(xa, ya), "max");
         same(x.gt_select(y, x, y), xa.gt_select(ya, xa, ya), "gt_select");
         same(x.ge_select(y, y, x), xa.ge_select(ya, ya, xa), "ge_select");
+        let avx = |v: F8| F8Avx::from_array(v.to_array());
+        let ay = Lane::abs(y);
+        for (lo, hi) in [(x - ay, x + ay), (y, x), (x, x), (ay, ay + x)] {
+            let (l, h) = (lo.to_array(), hi.to_array());
+            let want = (0..8).all(|k| l[k] <= a[k] && a[k] <= h[k]);
+            assert_eq!(x.all_in(lo, hi), want, "all_in {a:?} {l:?} {h:?}");
+            assert_eq!(
+                xa.all_in(avx(lo), avx(hi)),
+                want,
+                "all_in {a:?} {l:?} {h:?}"
+            );
+        }
         same(Lane::sqrt(x), Lane::sqrt(xa), "sqrt");
         same(Lane::abs(x), Lane::abs(xa), "abs");
         same(Lane::floor(x), Lane::floor(xa), "floor");

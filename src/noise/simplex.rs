@@ -168,8 +168,8 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
     let (ia, ja, i1a) = (i.to_array(), j.to_array(), i1.to_array());
     let (i0, j0) = (ia.as_ref()[0], ja.as_ref()[0]);
     // (One lane hashes its three corners directly: the shared cell would cost it a fourth.)
-    if L::LANES > 1 && ia.as_ref().iter().all(|&v| v == i0) && ja.as_ref().iter().all(|&v| v == j0)
-    {
+    let only = |v: f32| L::splat(v);
+    if L::LANES > 1 && i.all_in(only(i0), only(i0)) && j.all_in(only(j0), only(j0)) {
         // Neighbouring vertices mostly share one skewed cell: its four corners hashed once,
         // the middle corner picked lane by lane (the same gradients as below).
         let (ii, jj) = (i0 as i32 & 255, j0 as i32 & 255);
@@ -262,8 +262,11 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     let off = o.map(|v| v.to_array());
     let first = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
     // (Not for one lane, which would hash eight corners for its four.)
+    let only = |v: f32| L::splat(v);
     let one_cell = L::LANES > 1
-        && (0..L::LANES).all(|l| (ia.as_ref()[l], ja.as_ref()[l], ka.as_ref()[l]) == first);
+        && i.all_in(only(first.0), only(first.0))
+        && j.all_in(only(first.1), only(first.1))
+        && k.all_in(only(first.2), only(first.2));
     // When every lane lies in one cell (common for neighbouring vertices), the eight cube
     // corners' gradients are hashed once and each lane picks its two middle corners.
     let cube: [(f32, f32, f32); 8] = if one_cell {

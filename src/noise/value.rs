@@ -240,7 +240,7 @@ impl Lattice {
         let f = fy.to_array();
         let uy = smooth(y - fy);
         let lo = f.as_ref()[0];
-        if f.as_ref().iter().all(|&v| v == lo) {
+        if fy.all_in(L::splat(lo), L::splat(lo)) {
             // One lattice row for every lane (the phase noise's y is in [0, 1]): four
             // corners, splatted.
             let iy = lo as i32;
@@ -291,7 +291,7 @@ impl LatticeRow {
         // Neighbouring vertices of a row fall in at most three lattice cells: then four
         // tabulated columns, splatted and selected lane by lane, replace the per-lane loads.
         let lo = f.as_ref()[0];
-        if f.as_ref().iter().all(|&v| v >= lo && v <= lo + 2.0) {
+        if fx.all_in(L::splat(lo), L::splat(lo + 2.0)) {
             let i = (lo as i32).wrapping_sub(self.x0) as u32 as usize;
             if let Some(&[v0, v1, v2, v3]) = self.values.get(i..i.wrapping_add(4)) {
                 let d = fx - L::splat(lo);
