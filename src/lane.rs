@@ -85,6 +85,12 @@ pub trait Lane:
     type Array: Copy + Default + AsRef<[f32]> + AsMut<[f32]>;
     fn to_array(self) -> Self::Array;
     fn from_array(a: Self::Array) -> Self;
+    /// The lanes as `i32` (`[i32; LANES]`).
+    type IArray: Copy + Default + AsRef<[i32]> + AsMut<[i32]>;
+    /// Each lane `as i32` (truncating toward zero, saturating, NaN to 0), converted in lanes:
+    /// per-lane table lookups start from these, where converting lane by lane cost a
+    /// scalar conversion and range fix per value.
+    fn to_i32_array(self) -> Self::IArray;
     fn splat(v: f32) -> Self;
     fn max(self, o: Self) -> Self;
     /// Lane by lane: `if self > o { t } else { f }`.
@@ -127,6 +133,11 @@ pub trait Lane:
 impl Lane for f32 {
     const LANES: usize = 1;
     type Array = [f32; 1];
+    type IArray = [i32; 1];
+    #[inline(always)]
+    fn to_i32_array(self) -> [i32; 1] {
+        [self as i32]
+    }
     #[inline(always)]
     fn to_array(self) -> [f32; 1] {
         [self]
@@ -188,6 +199,12 @@ impl Lane for f32 {
 impl Lane for F8 {
     const LANES: usize = 8;
     type Array = [f32; 8];
+    type IArray = [i32; 8];
+    #[inline(always)]
+    fn to_i32_array(self) -> [i32; 8] {
+        // wide's trunc_int saturates as `as i32` does (NaN to 0).
+        self.trunc_int().to_array()
+    }
     #[inline(always)]
     fn to_array(self) -> [f32; 8] {
         f32x8::to_array(self)

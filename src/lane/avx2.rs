@@ -109,6 +109,16 @@ fn round_ties_even(x: __m256) -> __m256 {
 impl Lane for F8Avx {
     const LANES: usize = 8;
     type Array = [f32; 8];
+    type IArray = [i32; 8];
+    #[inline(always)]
+    fn to_i32_array(self) -> [i32; 8] {
+        let mut a = [0; 8];
+        avx!(_mm256_storeu_si256(
+            a.as_mut_ptr().cast(),
+            trunc_int(self.0)
+        ));
+        a
+    }
     #[inline(always)]
     fn to_array(self) -> [f32; 8] {
         let mut a = [0.0; 8];
@@ -259,6 +269,9 @@ mod tests {
         same(Lane::max(x, y), Lane::max(xa, ya), "max");
         same(x.gt_select(y, x, y), xa.gt_select(ya, xa, ya), "gt_select");
         same(x.ge_select(y, y, x), xa.ge_select(ya, ya, xa), "ge_select");
+        let ints = a.map(|v| v as i32);
+        assert_eq!(x.to_i32_array(), ints, "to_i32_array {a:?}");
+        assert_eq!(xa.to_i32_array(), ints, "to_i32_array {a:?}");
         let avx = |v: F8| F8Avx::from_array(v.to_array());
         let ay = Lane::abs(y);
         for (lo, hi) in [(x - ay, x + ay), (y, x), (x, x), (ay, ay + x)] {

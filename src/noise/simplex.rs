@@ -165,14 +165,14 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
     let zero = c(0.0).to_array();
     let mut gx = [zero; 3];
     let mut gy = [zero; 3];
-    let (ia, ja, i1a) = (i.to_array(), j.to_array(), i1.to_array());
+    let (ia, ja, i1a) = (i.to_i32_array(), j.to_i32_array(), i1.to_i32_array());
     let (i0, j0) = (ia.as_ref()[0], ja.as_ref()[0]);
     // (One lane hashes its three corners directly: the shared cell would cost it a fourth.)
-    let only = |v: f32| L::splat(v);
+    let only = |v: i32| L::splat(v as f32);
     if L::LANES > 1 && i.all_in(only(i0), only(i0)) && j.all_in(only(j0), only(j0)) {
         // Neighbouring vertices mostly share one skewed cell: its four corners hashed once,
         // the middle corner picked lane by lane (the same gradients as below).
-        let (ii, jj) = (i0 as i32 & 255, j0 as i32 & 255);
+        let (ii, jj) = (i0 & 255, j0 & 255);
         let g = |h: i32| GRAD2[(h & 7) as usize];
         let (g0, g10, g01, g2) = (
             g(perm(ii + perm(jj))),
@@ -188,9 +188,9 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
         return c(40.0) * (n0 + n1 + n2);
     }
     for k in 0..L::LANES {
-        let ii = ia.as_ref()[k] as i32 & 255;
-        let jj = ja.as_ref()[k] as i32 & 255;
-        let o = i1a.as_ref()[k] as i32;
+        let ii = ia.as_ref()[k] & 255;
+        let jj = ja.as_ref()[k] & 255;
+        let o = i1a.as_ref()[k];
         let h = [
             perm(ii + perm(jj)),
             perm(ii + o + perm(jj + 1 - o)),
@@ -243,7 +243,7 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     let zero = c(0.0).to_array();
     // Per lane: the four corners' gradients.
     let mut g = [[zero; 3]; 4];
-    let (ia, ja, ka) = (i.to_array(), j.to_array(), k.to_array());
+    let (ia, ja, ka) = (i.to_i32_array(), j.to_i32_array(), k.to_i32_array());
     // The second and third corners' offsets, from SimplexNoise1234's ordering of x0, y0, z0,
     // as 0/1 lanes without branches (the six orderings of the reference's if-chain; a NaN
     // lane may pick others, but every corner of a NaN lane contributes 0 either way).
@@ -259,10 +259,10 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
         (one - xy).max(yz),
         one - xz * yz,
     ];
-    let off = o.map(|v| v.to_array());
+    let off = o.map(|v| v.to_i32_array());
     let first = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
     // (Not for one lane, which would hash eight corners for its four.)
-    let only = |v: f32| L::splat(v);
+    let only = |v: i32| L::splat(v as f32);
     let one_cell = L::LANES > 1
         && i.all_in(only(first.0), only(first.0))
         && j.all_in(only(first.1), only(first.1))
@@ -270,11 +270,7 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     // When every lane lies in one cell (common for neighbouring vertices), the eight cube
     // corners' gradients are hashed once and each lane picks its two middle corners.
     let cube: [(f32, f32, f32); 8] = if one_cell {
-        let (ii, jj, kk) = (
-            first.0 as i32 & 255,
-            first.1 as i32 & 255,
-            first.2 as i32 & 255,
-        );
+        let (ii, jj, kk) = (first.0 & 255, first.1 & 255, first.2 & 255);
         std::array::from_fn(|b| {
             let (di, dj, dk) = ((b & 1) as i32, (b >> 1 & 1) as i32, (b >> 2) as i32);
             GRAD3[(perm(ii + di + perm(jj + dj + perm(kk + dk))) & 15) as usize]
@@ -283,14 +279,14 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
         [(0.0, 0.0, 0.0); 8]
     };
     for l in 0..L::LANES {
-        let [i1, j1, k1, i2, j2, k2] = off.map(|v| v.as_ref()[l] as i32);
+        let [i1, j1, k1, i2, j2, k2] = off.map(|v| v.as_ref()[l]);
         let grads = if one_cell {
             let at = |i: i32, j: i32, k: i32| cube[(i | j << 1 | k << 2) as usize];
             [at(0, 0, 0), at(i1, j1, k1), at(i2, j2, k2), at(1, 1, 1)]
         } else {
-            let ii = ia.as_ref()[l] as i32 & 255;
-            let jj = ja.as_ref()[l] as i32 & 255;
-            let kk = ka.as_ref()[l] as i32 & 255;
+            let ii = ia.as_ref()[l] & 255;
+            let jj = ja.as_ref()[l] & 255;
+            let kk = ka.as_ref()[l] & 255;
             [
                 perm(ii + perm(jj + perm(kk))),
                 perm(ii + i1 + perm(jj + j1 + perm(kk + k1))),
