@@ -27,3 +27,36 @@ fn avx2_and_baseline_builds_render_identical_frames() {
         );
     }
 }
+
+#[test]
+fn avx2_kernels_call_no_intrinsic_out_of_line() {
+    // A lane operation left as a call inside an AVX2 kernel (for instance through a closure,
+    // which is compiled without AVX2) passes every vector through memory: stage 1 ran half
+    // again as long so. The optimized binary must hold no call to a `core::arch` intrinsic
+    // but the CPU feature check's `xgetbv`.
+    if cfg!(debug_assertions) || !cfg!(target_arch = "x86_64") {
+        eprintln!("only an optimized x86-64 build inlines its intrinsics: nothing to check");
+        return;
+    }
+    let out = match std::process::Command::new("objdump")
+        .args(["-d", "--no-show-raw-insn", env!("CARGO_BIN_EXE_stormsea")])
+        .output()
+    {
+        Ok(o) if o.status.success() => o,
+        _ => {
+            eprintln!("objdump (binutils) is not installed: nothing to check");
+            return;
+        }
+    };
+    let text = String::from_utf8_lossy(&out.stdout);
+    let calls: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains("call") && l.contains("core_arch") && !l.contains("xgetbv"))
+        .collect();
+    assert!(
+        calls.is_empty(),
+        "{} out-of-line intrinsic calls, first: {:?}",
+        calls.len(),
+        calls.first()
+    );
+}

@@ -259,7 +259,16 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
         (one - xy).max(yz),
         one - xz * yz,
     ];
-    let off = o.map(|v| v.to_i32_array());
+    // Not `o.map(..)`: a closure is compiled without AVX2, so the conversion's intrinsics
+    // would stay calls (see simplex2_lanes).
+    let off = [
+        o[0].to_i32_array(),
+        o[1].to_i32_array(),
+        o[2].to_i32_array(),
+        o[3].to_i32_array(),
+        o[4].to_i32_array(),
+        o[5].to_i32_array(),
+    ];
     let first = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
     // (Not for one lane, which would hash eight corners for its four.)
     let only = |v: i32| L::splat(v as f32);
