@@ -145,10 +145,19 @@ impl VisBuffer {
             (0, 0) => self.occludes(t0, key),
             // Boxes of up to 3x3 tiles (small triangles); larger ones are tested per tile
             // as they are traversed.
-            _ if w <= 2 && h <= 2 => (0..=h).all(|j| {
-                let row = t0 + j * self.tiles_x;
-                (row..=row + w).all(|t| self.occludes(t, key))
-            }),
+            // (Exclusive ranges and plain loops: the inclusive-range `all` was a call of its
+            // own per triangle.)
+            _ if w <= 2 && h <= 2 => {
+                for j in 0..h + 1 {
+                    let row = t0 + j * self.tiles_x;
+                    for t in row..row + w + 1 {
+                        if !self.occludes(t, key) {
+                            return false;
+                        }
+                    }
+                }
+                true
+            }
             _ => false,
         }
     }
