@@ -191,7 +191,6 @@ fn per_item(stage: &str, s: &FrameStats, pixels: u64) -> Option<(u64, &'static s
     match stage {
         "geometry" | "vertex:ocean" => pick(s.ocean_vertices_shaded, "ocean vertex"),
         "vertex:clouds" => pick(c.vertices_shaded - s.ocean_vertices_shaded, "vertex"),
-        "viewport" => pick(c.vertices_shaded, "vertex"),
         "bin" => pick(c.triangles_in, "triangle"),
         "setup+raster" => pick(c.triangles_in, "triangle"),
         "shade" => pick(c.shader_invocations, "shader run"),

@@ -30,9 +30,9 @@ fn avx2_and_baseline_builds_render_identical_frames() {
 
 #[test]
 fn avx2_kernels_call_no_intrinsic_out_of_line() {
-    // A lane operation left as a call inside an AVX2 kernel (for instance through a closure,
-    // which is compiled without AVX2) passes every vector through memory: stage 1 ran half
-    // again as long so. The optimized binary must hold no call to a `core::arch` intrinsic
+    // A lane operation left as a call inside an AVX2 kernel (for instance in a closure the
+    // compiler kept as a function of its own, compiled without AVX2) passes every vector
+    // through memory: stage 1 ran half again as long so. The optimized binary must hold no call to a `core::arch` intrinsic
     // but the CPU feature check's `xgetbv`.
     if cfg!(debug_assertions) || !cfg!(target_arch = "x86_64") {
         eprintln!("only an optimized x86-64 build inlines its intrinsics: nothing to check");

@@ -259,8 +259,8 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
         (one - xy).max(yz),
         one - xz * yz,
     ];
-    // Not `o.map(..)`: a closure is compiled without AVX2, so the conversion's intrinsics
-    // would stay calls (see simplex2_lanes).
+    // Not `o.map(..)`: the closure handed to it was compiled as a function of its own,
+    // without AVX2, so the conversion's intrinsics stayed calls (tests/simd.rs checks).
     let off = [
         o[0].to_i32_array(),
         o[1].to_i32_array(),
