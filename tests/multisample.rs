@@ -94,3 +94,46 @@ fn shader_runs_once_per_pixel_per_primitive() {
     assert_eq!(c.fragments, (W * H * 16) as u64);
     assert_eq!(c.shader_invocations, (W * H) as u64);
 }
+
+#[test]
+fn resolving_while_shading_equals_the_separate_resolve() {
+    // A frame with no blended draw resolves each pixel as it is shaded; the per-sample
+    // colours resolved afterwards give the same bytes, at every sample count.
+    use stormsea::pipeline::{self, resolve, Counters, Only, Probe, StageTimes};
+    use stormsea::render::{Culling, Prepared};
+    for n in [1u32, 2, 4, 8, 16] {
+        let scene = stormsea::Scene::preset_with_overrides(
+            stormsea::Preset::Original,
+            &[
+                "ocean.n=256".into(),
+                "frame.width=160".into(),
+                "frame.height=90".into(),
+                format!("frame.samples={n}"),
+            ],
+        )
+        .unwrap();
+        let p = Prepared::new(&scene, Culling::On, 1.0, true, &Probe::off());
+        let draws = p.draws(&p.shading);
+        let bg = |x: u32, y: u32| p.background(x, y);
+        let (mut c, mut t) = (Counters::default(), StageTimes::default());
+        let fused = pipeline::draw_frame(&draws, &bg, p.target, &mut c, &mut t);
+        let r = pipeline::raster_frame(&draws, p.target, &mut c, &mut t, &Probe::off());
+        let colors = pipeline::shade_frame(
+            &draws,
+            &r,
+            &bg,
+            p.target,
+            Only::All,
+            &mut c,
+            &mut t,
+            &Probe::off(),
+        );
+        assert_eq!(
+            colors.len(),
+            160 * 90 * n as usize,
+            "{n}: per-sample colours"
+        );
+        let separate = resolve::resolve(colors, 160, 90, n as usize);
+        assert!(fused.data == separate.data, "{n} samples");
+    }
+}

@@ -102,6 +102,26 @@ pub fn shade_frame(
     times: &mut StageTimes,
     probe: &Probe,
 ) -> Vec<[u8; 3]> {
+    shade_frame_with(
+        draws, r, background, target, only, counters, times, probe, false,
+    )
+}
+
+/// [`shade_frame`], with `resolved` as [`shade::shade_with`]: one colour per pixel, for a
+/// frame with no blended draw (they need the samples).
+#[allow(clippy::too_many_arguments)]
+fn shade_frame_with(
+    draws: &[Draw<'_>],
+    r: &Rasterized,
+    background: Background<'_>,
+    target: Target,
+    only: Only,
+    counters: &mut Counters,
+    times: &mut StageTimes,
+    probe: &Probe,
+    resolved: bool,
+) -> Vec<[u8; 3]> {
+    debug_assert!(!resolved || draws.iter().all(|d| d.blend == Blend::Opaque));
     let mut prims = Prims {
         draws,
         bases: r.bases.clone(),
@@ -109,13 +129,14 @@ pub fn shade_frame(
     };
     let vis = &r.vis;
     let shaded = timed(times, "shade", || {
-        shade::shade(
+        shade::shade_with(
             &prims,
             vis,
             background,
             target.derivative_scale,
             only,
             probe,
+            resolved,
         )
     });
     counters.pixels_shaded = shaded.covered;
@@ -175,7 +196,10 @@ pub fn draw_frame_probed(
     probe: &Probe,
 ) -> Image {
     let r = raster_frame(draws, target, counters, times, probe);
-    let colors = shade_frame(
+    // Without blended draws nothing needs the samples after shading, which then resolves
+    // each pixel as it goes (no per-sample colour buffer, no separate pass).
+    let resolved = draws.iter().all(|d| d.blend == Blend::Opaque);
+    let colors = shade_frame_with(
         draws,
         &r,
         background,
@@ -184,8 +208,9 @@ pub fn draw_frame_probed(
         counters,
         times,
         probe,
+        resolved,
     );
-    let samples = r.vis.samples();
+    let samples = if resolved { 1 } else { r.vis.samples() };
     timed(times, "resolve", || {
         drop(r);
         resolve::resolve(colors, target.width, target.height, samples)

@@ -47,7 +47,7 @@ pub fn resolve(colors: Vec<[u8; 3]>, width: u32, height: u32, samples: usize) ->
         16 => rows(&resolve_row::<16>),
         n => rows(&|row, cells| {
             for (px, s) in row.chunks_exact_mut(3).zip(cells.chunks_exact(n)) {
-                px.copy_from_slice(&resolve_box(sum(s), n as u32));
+                px.copy_from_slice(&resolve_box(sum_samples(s), n as u32));
             }
         }),
     };
@@ -60,7 +60,7 @@ pub fn resolve(colors: Vec<[u8; 3]>, width: u32, height: u32, samples: usize) ->
 
 /// The channel sums of some sample colours.
 #[inline(always)]
-fn sum(samples: &[[u8; 3]]) -> [u32; 3] {
+pub fn sum_samples(samples: &[[u8; 3]]) -> [u32; 3] {
     let mut sum = [0u32; 3];
     for c in samples {
         for k in 0..3 {
@@ -73,7 +73,7 @@ fn sum(samples: &[[u8; 3]]) -> [u32; 3] {
 /// One row's pixels from their `N` samples each.
 fn resolve_row<const N: usize>(row: &mut [u8], cells: &[[u8; 3]]) {
     for (px, s) in row.chunks_exact_mut(3).zip(cells.chunks_exact(N)) {
-        px.copy_from_slice(&resolve_box(sum(s), N as u32));
+        px.copy_from_slice(&resolve_box(sum_samples(s), N as u32));
     }
 }
 

@@ -9,7 +9,7 @@
 use super::draw::{Blend, Fragment, PrimRef, Prims, BATCH, NONE};
 use super::probe::{classify_output, Probe, Span};
 use super::raster::VisBuffer;
-use super::resolve::to_unorm8;
+use super::resolve::{resolve_box, sum_samples, to_unorm8};
 use super::setup::Setup;
 use super::vertex::MAX_VARYINGS;
 use glam::{Vec3, Vec4};
@@ -94,10 +94,27 @@ pub fn shade(
     only: Only,
     probe: &Probe,
 ) -> Shaded {
+    shade_with(prims, vis, background, derivative_scale, only, probe, false)
+}
+
+/// [`shade`], with `resolved`: each pixel's samples resolved ([`resolve_box`]) as soon as
+/// they are shaded, so that `colors` holds one colour per pixel (the image) and no
+/// per-sample buffer exists. For frames that blend nothing afterwards.
+pub fn shade_with(
+    prims: &Prims<'_>,
+    vis: &VisBuffer,
+    background: Background<'_>,
+    derivative_scale: f32,
+    only: Only,
+    probe: &Probe,
+    resolved: bool,
+) -> Shaded {
     let (width, height) = (vis.width, vis.height);
     let n = vis.samples();
-    let mut data = vec![[0u8; 3]; width as usize * height as usize * n];
-    let stride = width as usize * n;
+    // Colours stored per pixel.
+    let per = if resolved { 1 } else { n };
+    let mut data = vec![[0u8; 3]; width as usize * height as usize * per];
+    let stride = width as usize * per;
     let bands: Vec<Band> = data
         .par_chunks_mut(stride * BLOCK as usize)
         .enumerate()
@@ -126,15 +143,16 @@ pub fn shade(
                 let block_start = std::time::Instant::now();
                 for (j, row) in band.chunks_exact_mut(stride).enumerate() {
                     let y = y0 + j as u32;
-                    let span = &mut row[x0 as usize * n..x1 as usize * n];
+                    let span = &mut row[x0 as usize * per..x1 as usize * per];
                     let mut sh = Shader::new(derivative_scale);
                     let t = probe.pixels.then(std::time::Instant::now);
                     let maps = probe.pixels.then(|| {
                         let at = j * width as usize + x0 as usize..j * width as usize + x1 as usize;
                         (&mut out.area[at.clone()], &mut out.class[at])
                     });
-                    let (c, i, bg) =
-                        shade_span(prims, vis, background, &mut sh, y, x0, span, only, maps);
+                    let (c, i, bg) = shade_span(
+                        prims, vis, background, &mut sh, y, x0, span, resolved, only, maps,
+                    );
                     if let (Some(t), true) = (t, c > 0) {
                         // The row's time, spread over the pixels a primitive covers.
                         let per = t.elapsed().as_nanos() as f32 / c as f32;
@@ -186,7 +204,8 @@ pub fn shade(
 /// Side of the square blocks pixels are shaded in.
 const BLOCK: u32 = 32;
 
-/// Shades the pixels `x0..` of row `y` whose samples `out` holds; returns how many have a
+/// Shades the pixels `x0..` of row `y` whose samples (or, if `resolved`, resolved colours)
+/// `out` holds; returns how many have a
 /// covered sample, the shader runs, and how many took the background somewhere. Under multisampling the shader runs once per
 /// primitive among a pixel's samples, and each sample takes its primitive's colour.
 /// `maps`: per pixel of the span, the winning triangle's area and the output class, to fill.
@@ -199,6 +218,7 @@ fn shade_span(
     y: u32,
     x0: u32,
     out: &mut [[u8; 3]],
+    resolved: bool,
     only: Only,
     mut maps: Option<(&mut [f32], &mut [u8])>,
 ) -> (u64, u64, u64) {
@@ -206,7 +226,15 @@ fn shade_span(
     let n = vis.samples();
     let (mut covered, mut bg) = (0, 0);
     let before = sh.invocations;
-    for (k, (x, px)) in (x0..).zip(out.chunks_exact_mut(n)).enumerate() {
+    let per = if resolved { 1 } else { n };
+    for (k, (x, dst)) in (x0..).zip(out.chunks_exact_mut(per)).enumerate() {
+        // The samples' colours: in place, or (resolving) on the stack until the pixel's done.
+        let mut samples = [[0u8; 3]; 16];
+        let (px, resolve_into) = if per == n {
+            (dst, None)
+        } else {
+            (&mut samples[..n], Some(dst))
+        };
         let pixel = y as usize * width + x as usize;
         let mut cells = [(0f32, NONE); 16];
         for (j, c) in cells[..n].iter_mut().enumerate() {
@@ -236,6 +264,9 @@ fn shade_span(
                 any = true;
                 unorm(c.truncate())
             };
+        }
+        if let Some(dst) = resolve_into {
+            dst[0] = resolve_box(sum_samples(px), n as u32);
         }
         covered += any as u64;
     }
