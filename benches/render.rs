@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::Vec3;
 use stormsea::pipeline::vertex::Viewport;
-use stormsea::pipeline::{bin, raster, shade, Only, Prims, Probe};
+use stormsea::pipeline::{bin, raster, shade, Only, Prims, Probe, Store};
 use stormsea::render::{Geometry, Shading};
 use stormsea::shaders::background::background;
 use stormsea::{render, Preset, Scene, View};
@@ -66,10 +66,12 @@ fn stages(c: &mut Criterion) {
     prims.clipped = raster::raster(&draws, &prims.bases, &chunks, &vis, &Probe::off()).clipped;
     let bg = shading.background;
     let bgf = move |_x: u32, y: u32| -> Vec3 { background(&bg, y) };
-    g.bench_function("shade/1920x1080", |b| {
-        b.iter(|| shade::shade(&prims, &vis, &bgf, 1.0, Only::All, &Probe::off()))
-    });
-    let colors = shade::shade(&prims, &vis, &bgf, 1.0, Only::All, &Probe::off()).colors;
+    let shade_all = || {
+        let off = Probe::off();
+        shade::shade(&prims, &vis, &bgf, 1.0, Only::All, Store::Samples, &off)
+    };
+    g.bench_function("shade/1920x1080", |b| b.iter(shade_all));
+    let colors = shade_all().colors;
     g.bench_function("resolve/1920x1080", |b| {
         b.iter(|| stormsea::pipeline::resolve::resolve(colors.clone(), w, h, 1))
     });

@@ -373,6 +373,7 @@ fn shade_once(
         &bg,
         p.target,
         v.only,
+        pipeline::Store::Samples,
         &mut c,
         &mut times,
         &Probe::off(),

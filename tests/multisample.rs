@@ -99,7 +99,7 @@ fn shader_runs_once_per_pixel_per_primitive() {
 fn resolving_while_shading_equals_the_separate_resolve() {
     // A frame with no blended draw resolves each pixel as it is shaded; the per-sample
     // colours resolved afterwards give the same bytes, at every sample count.
-    use stormsea::pipeline::{self, resolve, Counters, Only, Probe, StageTimes};
+    use stormsea::pipeline::{self, resolve, Counters, Only, Probe, StageTimes, Store};
     use stormsea::render::{Culling, Prepared};
     for n in [1u32, 2, 4, 8, 16] {
         let scene = stormsea::Scene::preset_with_overrides(
@@ -124,6 +124,7 @@ fn resolving_while_shading_equals_the_separate_resolve() {
             &bg,
             p.target,
             Only::All,
+            Store::Samples,
             &mut c,
             &mut t,
             &Probe::off(),

@@ -26,7 +26,7 @@ pub mod vertex;
 
 pub use draw::{Blend, Cull, Draw, Fragment, FragmentShader, Indices, PrimRef, Prims};
 pub use probe::{PixelMaps, Probe, Span, Track};
-pub use shade::{Background, Only};
+pub use shade::{Background, Only, Store};
 pub use stats::{timed, Counters, Stage, StageTimes};
 pub use vertex::{VertexBuffer, MAX_VARYINGS};
 
@@ -87,7 +87,8 @@ pub fn raster_frame(
 }
 
 /// Shades a rasterized frame (stages "shade" and, with blended draws, "blend") into 8-bit
-/// colours per sample. `draws` must be the ones rasterized, though their shaders may differ
+/// colours, per sample or (only without blended draws, which need the samples) resolved,
+/// as `store` says. `draws` must be the ones rasterized, though their shaders may differ
 /// (the profiler swaps shaders to time their terms). With `only` other than [`Only::All`]
 /// only those pixels are shaded and blended draws are skipped.
 // The stages' inputs and their two accounts (counters, times) as every stage takes them.
@@ -98,30 +99,12 @@ pub fn shade_frame(
     background: Background<'_>,
     target: Target,
     only: Only,
+    store: Store,
     counters: &mut Counters,
     times: &mut StageTimes,
     probe: &Probe,
 ) -> Vec<[u8; 3]> {
-    shade_frame_with(
-        draws, r, background, target, only, counters, times, probe, false,
-    )
-}
-
-/// [`shade_frame`], with `resolved` as [`shade::shade_with`]: one colour per pixel, for a
-/// frame with no blended draw (they need the samples).
-#[allow(clippy::too_many_arguments)]
-fn shade_frame_with(
-    draws: &[Draw<'_>],
-    r: &Rasterized,
-    background: Background<'_>,
-    target: Target,
-    only: Only,
-    counters: &mut Counters,
-    times: &mut StageTimes,
-    probe: &Probe,
-    resolved: bool,
-) -> Vec<[u8; 3]> {
-    debug_assert!(!resolved || draws.iter().all(|d| d.blend == Blend::Opaque));
+    debug_assert!(store == Store::Samples || draws.iter().all(|d| d.blend == Blend::Opaque));
     let mut prims = Prims {
         draws,
         bases: r.bases.clone(),
@@ -129,14 +112,14 @@ fn shade_frame_with(
     };
     let vis = &r.vis;
     let shaded = timed(times, "shade", || {
-        shade::shade_with(
+        shade::shade(
             &prims,
             vis,
             background,
             target.derivative_scale,
             only,
+            store,
             probe,
-            resolved,
         )
     });
     counters.pixels_shaded = shaded.covered;
@@ -198,19 +181,23 @@ pub fn draw_frame_probed(
     let r = raster_frame(draws, target, counters, times, probe);
     // Without blended draws nothing needs the samples after shading, which then resolves
     // each pixel as it goes (no per-sample colour buffer, no separate pass).
-    let resolved = draws.iter().all(|d| d.blend == Blend::Opaque);
-    let colors = shade_frame_with(
+    let store = if draws.iter().all(|d| d.blend == Blend::Opaque) {
+        Store::Resolved
+    } else {
+        Store::Samples
+    };
+    let colors = shade_frame(
         draws,
         &r,
         background,
         target,
         Only::All,
+        store,
         counters,
         times,
         probe,
-        resolved,
     );
-    let samples = if resolved { 1 } else { r.vis.samples() };
+    let samples = store.per_pixel(r.vis.samples());
     timed(times, "resolve", || {
         drop(r);
         resolve::resolve(colors, target.width, target.height, samples)

@@ -85,34 +85,42 @@ struct Band {
     class: Vec<u8>,
 }
 
-/// Shades every pixel that `only` selects (bands of rows in parallel, blocks within a band).
+/// What shading stores per pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Store {
+    /// Every sample's colour (cell `pixel * samples + j`), for the blended pass and the
+    /// resolve that follow.
+    Samples,
+    /// The pixel's samples resolved ([`resolve_box`]) as soon as they are shaded: one colour
+    /// per pixel, the image, and no per-sample buffer. For frames that blend nothing.
+    Resolved,
+}
+
+impl Store {
+    /// Colours stored per pixel of `samples`.
+    pub fn per_pixel(self, samples: usize) -> usize {
+        match self {
+            Store::Samples => samples,
+            Store::Resolved => 1,
+        }
+    }
+}
+
+/// Shades every pixel that `only` selects (bands of rows in parallel, blocks within a band),
+/// storing what `store` says.
 pub fn shade(
     prims: &Prims<'_>,
     vis: &VisBuffer,
     background: Background<'_>,
     derivative_scale: f32,
     only: Only,
+    store: Store,
     probe: &Probe,
-) -> Shaded {
-    shade_with(prims, vis, background, derivative_scale, only, probe, false)
-}
-
-/// [`shade`], with `resolved`: each pixel's samples resolved ([`resolve_box`]) as soon as
-/// they are shaded, so that `colors` holds one colour per pixel (the image) and no
-/// per-sample buffer exists. For frames that blend nothing afterwards.
-pub fn shade_with(
-    prims: &Prims<'_>,
-    vis: &VisBuffer,
-    background: Background<'_>,
-    derivative_scale: f32,
-    only: Only,
-    probe: &Probe,
-    resolved: bool,
 ) -> Shaded {
     let (width, height) = (vis.width, vis.height);
     let n = vis.samples();
     // Colours stored per pixel.
-    let per = if resolved { 1 } else { n };
+    let per = store.per_pixel(n);
     let mut data = vec![[0u8; 3]; width as usize * height as usize * per];
     let stride = width as usize * per;
     let bands: Vec<Band> = data
@@ -151,7 +159,7 @@ pub fn shade_with(
                         (&mut out.area[at.clone()], &mut out.class[at])
                     });
                     let (c, i, bg) = shade_span(
-                        prims, vis, background, &mut sh, y, x0, span, resolved, only, maps,
+                        prims, vis, background, &mut sh, y, x0, span, store, only, maps,
                     );
                     if let (Some(t), true) = (t, c > 0) {
                         // The row's time, spread over the pixels a primitive covers.
@@ -204,8 +212,7 @@ pub fn shade_with(
 /// Side of the square blocks pixels are shaded in.
 const BLOCK: u32 = 32;
 
-/// Shades the pixels `x0..` of row `y` whose samples (or, if `resolved`, resolved colours)
-/// `out` holds; returns how many have a
+/// Shades the pixels `x0..` of row `y` whose colours (as `store` says) `out` holds; returns how many have a
 /// covered sample, the shader runs, and how many took the background somewhere. Under multisampling the shader runs once per
 /// primitive among a pixel's samples, and each sample takes its primitive's colour.
 /// `maps`: per pixel of the span, the winning triangle's area and the output class, to fill.
@@ -218,7 +225,7 @@ fn shade_span(
     y: u32,
     x0: u32,
     out: &mut [[u8; 3]],
-    resolved: bool,
+    store: Store,
     only: Only,
     mut maps: Option<(&mut [f32], &mut [u8])>,
 ) -> (u64, u64, u64) {
@@ -226,7 +233,7 @@ fn shade_span(
     let n = vis.samples();
     let (mut covered, mut bg) = (0, 0);
     let before = sh.invocations;
-    let per = if resolved { 1 } else { n };
+    let per = store.per_pixel(n);
     for (k, (x, dst)) in (x0..).zip(out.chunks_exact_mut(per)).enumerate() {
         // The samples' colours: in place, or (resolving) on the stack until the pixel's done.
         let mut samples = [[0u8; 3]; 16];
