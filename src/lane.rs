@@ -92,7 +92,16 @@ pub trait Lane:
     /// scalar conversion and range fix per value.
     fn to_i32_array(self) -> Self::IArray;
     fn splat(v: f32) -> Self;
+    /// Lane by lane the greater value, and `self` where `o` is NaN (as SSE's `maxps` with
+    /// wide's NaN fix).
     fn max(self, o: Self) -> Self;
+    /// Lane by lane the lesser value, and `self` where `o` is NaN.
+    fn min(self, o: Self) -> Self;
+    /// For positive normal `x`: `(m, e)` with `x = m * 2^e`, `m` in `[1, 2)` and `e` an
+    /// integer, from the bits (other inputs give the same bit arithmetic's result).
+    fn frexp(self) -> (Self, Self);
+    /// `2^n` for integer-valued `n` in `[-126, 127]`, from the bits.
+    fn exp2i(self) -> Self;
     /// Lane by lane: `if self > o { t } else { f }`.
     fn gt_select(self, o: Self, t: Self, f: Self) -> Self;
     /// Lane by lane: `if self >= o { t } else { f }`.
@@ -148,11 +157,29 @@ impl Lane for f32 {
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        if self > o {
+        if o.is_nan() || self > o {
             self
         } else {
             o
         }
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        if o.is_nan() || self < o {
+            self
+        } else {
+            o
+        }
+    }
+    #[inline(always)]
+    fn frexp(self) -> (Self, Self) {
+        let b = self.to_bits();
+        let m = f32::from_bits((b & 0x007f_ffff) | 0x3f80_0000);
+        (m, ((b >> 23) & 0xff) as i32 as f32 - 127.0)
+    }
+    #[inline(always)]
+    fn exp2i(self) -> Self {
+        f32::from_bits(((self as i32).wrapping_add(127) << 23) as u32)
     }
     #[inline(always)]
     fn gt_select(self, o: Self, t: Self, f: Self) -> Self {
@@ -216,6 +243,22 @@ impl Lane for F8 {
     #[inline(always)]
     fn max(self, o: Self) -> Self {
         f32x8::max(self, o)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        f32x8::min(self, o)
+    }
+    #[inline(always)]
+    fn frexp(self) -> (Self, Self) {
+        let b: wide::u32x8 = bytemuck::cast(self);
+        let m: f32x8 =
+            bytemuck::cast((b & wide::u32x8::splat(0x007f_ffff)) | wide::u32x8::splat(0x3f80_0000));
+        let e: wide::i32x8 = bytemuck::cast((b >> 23) & wide::u32x8::splat(0xff));
+        (m, e.round_float() - f32x8::splat(127.0))
+    }
+    #[inline(always)]
+    fn exp2i(self) -> Self {
+        bytemuck::cast((self.trunc_int() + wide::i32x8::splat(127)) << 23)
     }
     #[inline(always)]
     fn gt_select(self, o: Self, t: Self, f: Self) -> Self {
@@ -309,12 +352,154 @@ impl<L: Lane> V3<L> {
     }
 }
 
+impl<L: Lane> V3<L> {
+    /// Each lane's vector from `f(lane)`.
+    #[inline(always)]
+    pub fn from_fn(mut f: impl FnMut(usize) -> glam::Vec3) -> Self {
+        let (mut x, mut y, mut z) = (
+            L::Array::default(),
+            L::Array::default(),
+            L::Array::default(),
+        );
+        for k in 0..L::LANES {
+            let v = f(k);
+            (x.as_mut()[k], y.as_mut()[k], z.as_mut()[k]) = (v.x, v.y, v.z);
+        }
+        V3::new(L::from_array(x), L::from_array(y), L::from_array(z))
+    }
+    /// The vector of lane `k`.
+    #[inline(always)]
+    pub fn lane(self, k: usize) -> glam::Vec3 {
+        let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
+        glam::Vec3::new(x.as_ref()[k], y.as_ref()[k], z.as_ref()[k])
+    }
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> L {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    #[inline(always)]
+    pub fn length(self) -> L {
+        self.dot(self).sqrt()
+    }
+    /// Each component times `s`.
+    #[inline(always)]
+    pub fn scale(self, s: L) -> Self {
+        V3::new(self.x * s, self.y * s, self.z * s)
+    }
+    /// Component by component product.
+    #[inline(always)]
+    pub fn times(self, o: Self) -> Self {
+        V3::new(self.x * o.x, self.y * o.y, self.z * o.z)
+    }
+    /// glam's `normalize_or_zero`: the unit vector, or zero where the reciprocal length is
+    /// not finite and positive (zero length, infinite or NaN components).
+    #[inline(always)]
+    pub fn normalize_or_zero(self) -> Self {
+        let c = L::splat;
+        let r = c(1.0) / self.length();
+        let r = c(f32::INFINITY).gt_select(r, r, c(0.0));
+        let r = r.gt_select(c(0.0), r, c(0.0));
+        let v = self.scale(r);
+        // Zero, not `-0.0`, where the vector is dropped.
+        V3::new(
+            r.gt_select(c(0.0), v.x, c(0.0)),
+            r.gt_select(c(0.0), v.y, c(0.0)),
+            r.gt_select(c(0.0), v.z, c(0.0)),
+        )
+    }
+    /// GLSL `mix(a, b, t)` with a weight per lane.
+    #[inline(always)]
+    pub fn mix(self, b: Self, t: L) -> Self {
+        self + (b - self).scale(t)
+    }
+    /// `m * v` for a 3x3 matrix, column by column as glam sums it.
+    #[inline(always)]
+    pub fn transform(m: glam::Mat3, v: Self) -> Self {
+        V3::splat(m.x_axis).scale(v.x)
+            + V3::splat(m.y_axis).scale(v.y)
+            + V3::splat(m.z_axis).scale(v.z)
+    }
+    /// The affine transform of point `v` by `m` (`w = 1`).
+    #[inline(always)]
+    pub fn transform_point(m: glam::Mat4, v: Self) -> Self {
+        V3::transform(glam::Mat3::from_mat4(m), v) + V3::splat(m.w_axis.truncate())
+    }
+}
+
 impl<L: Lane> Add for V3<L> {
     type Output = Self;
     #[inline(always)]
     fn add(self, o: Self) -> Self {
         V3::new(self.x + o.x, self.y + o.y, self.z + o.z)
     }
+}
+
+impl<L: Lane> Sub for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        V3::new(self.x - o.x, self.y - o.y, self.z - o.z)
+    }
+}
+
+impl<L: Lane> Neg for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        V3::new(-self.x, -self.y, -self.z)
+    }
+}
+
+/// `log2 x` for positive normal `x`: `x = m 2^e` with `m` in `[sqrt(1/2), sqrt(2))`, and
+/// `ln m = 2 atanh(t)`, `t = (m - 1) / (m + 1)`, by its odd series to `t^9` (`|t| < 0.172`:
+/// the truncation error is below 1e-9, under `f32` rounding).
+#[inline(always)]
+pub fn log2<L: Lane>(x: L) -> L {
+    let c = L::splat;
+    let (m, e) = x.frexp();
+    let high = std::f32::consts::SQRT_2;
+    let (m, e) = (
+        m.gt_select(c(high), m * c(0.5), m),
+        m.gt_select(c(high), e + c(1.0), e),
+    );
+    let t = (m - c(1.0)) / (m + c(1.0));
+    let t2 = t * t;
+    let series = c(1.0)
+        + t2 * (c(1.0 / 3.0) + t2 * (c(1.0 / 5.0) + t2 * (c(1.0 / 7.0) + t2 * c(1.0 / 9.0))));
+    e + c(2.0 * std::f32::consts::LOG2_E) * t * series
+}
+
+/// `2^v` for `v` clamped to `[-126, 127]`: `2^n e^(f ln 2)` with `n` the nearest integer and
+/// `|f| <= 1/2`, the exponential by Taylor series to degree 7 (truncation below 6e-9).
+#[inline(always)]
+pub fn exp2<L: Lane>(v: L) -> L {
+    let c = L::splat;
+    let v = v.max(c(-126.0)).min(c(127.0));
+    let n = (v + c(0.5)).floor();
+    let a = (v - n) * c(std::f32::consts::LN_2);
+    let p = c(1.0)
+        + a * (c(1.0)
+            + a * c(1.0 / 2.0)
+                * (c(1.0)
+                    + a * c(1.0 / 3.0)
+                        * (c(1.0)
+                            + a * c(1.0 / 4.0)
+                                * (c(1.0)
+                                    + a * c(1.0 / 5.0)
+                                        * (c(1.0)
+                                            + a * c(1.0 / 6.0) * (c(1.0) + a * c(1.0 / 7.0)))))));
+    p * n.exp2i()
+}
+
+/// GLSL `pow(x, y)` for `x >= 0` as the GPU computes it, `exp2(y log2 x)`, in any lanes: relative
+/// error at most `(1 + |y log2 x| + y) 2^-23` (tested; the rounding of `y log2 x` in `f32`), results
+/// clamped to `[2^-126, 2^127]`. `x` of 0 (or NaN) gives 0, or 1 where `y` is 0; positive
+/// `x` below `f32::MIN_POSITIVE` counts as `MIN_POSITIVE`.
+#[inline(always)]
+pub fn pow<L: Lane>(x: L, y: f32) -> L {
+    let c = L::splat;
+    let r = exp2(c(y) * log2(x.max(c(f32::MIN_POSITIVE))));
+    x.gt_select(c(0.0), r, c(if y == 0.0 { 1.0 } else { 0.0 }))
 }
 
 /// `(sin x, cos x)` for `|x| <= 0.25` by Taylor series to degree 9 / 8: the truncation
@@ -336,6 +521,53 @@ pub fn sin_cos_poly<L: Lane>(x: L) -> (L, L) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pow_is_within_its_bound_and_lanes_equal_one_lane() {
+        // Bases over [0, 1.5] (the shaders' clamped dot products) and below, exponents from
+        // the scenes' shininess range.
+        let mut worst = 0.0f64;
+        for y in [0.0f32, 0.5, 1.0, 2.5, 4.0, 16.0, 32.0, 64.0, 128.0, 1000.0] {
+            for i in 0..20_000 {
+                let x8: [f32; 8] = std::array::from_fn(|k| {
+                    let t = (i * 8 + k) as f32 / 160_000.0;
+                    if i % 7 == 0 {
+                        t * 1e-3
+                    } else {
+                        t * 1.5
+                    }
+                });
+                let lanes = pow(F8::new(x8), y).to_array();
+                for k in 0..8 {
+                    let x = x8[k];
+                    let one = pow(x, y);
+                    assert_eq!(one.to_bits(), lanes[k].to_bits(), "pow({x}, {y}) in lanes");
+                    let exact = (x as f64).powf(y as f64);
+                    if x == 0.0 {
+                        assert_eq!(one, if y == 0.0 { 1.0 } else { 0.0 });
+                        continue;
+                    }
+                    if exact >= 2f64.powi(127) {
+                        assert_eq!(one, 2f32.powi(127), "pow({x}, {y}) clamps");
+                        continue;
+                    }
+                    if exact < 1e-30 {
+                        assert!(one < 1e-29, "pow({x}, {y}) = {one}");
+                        continue;
+                    }
+                    let bound = (1.0 + (y as f64 * (x as f64).log2()).abs() + y as f64) * 1.2e-7;
+                    let err = (one as f64 - exact).abs() / exact;
+                    worst = worst.max(err / bound);
+                    assert!(
+                        err <= bound,
+                        "pow({x}, {y}) = {one}, exact {exact}: {err:e}"
+                    );
+                }
+            }
+        }
+        eprintln!("worst error / bound: {worst:.3}");
+        assert_eq!(pow(f32::NAN, 2.0), 0.0);
+    }
 
     #[test]
     fn f8_floor_matches_scalar() {

@@ -497,3 +497,107 @@ fn streaky_foam_at_hand_computed_points() {
     let f = streak_foam(&s2, HashMode::Integer, t, &at(n, 5.0));
     assert!((f - want).abs() < 1e-5, "{f} vs {want}");
 }
+
+#[test]
+fn ocean_and_cloud_shaders_in_lanes_equal_one_fragment_at_a_time() {
+    use stormsea::pipeline::{Fragment, FragmentShader};
+    use stormsea::shaders::{cloud, ocean_fragment};
+    // Both presets' ocean uniforms (shipped foam and the report's streaks, with a flash) and
+    // the cloud shader, every term off in turn, at random fragments (half of them with the
+    // normal near the half vector, so the specular lobe is lit), in batches of 1 to 8 on the
+    // AVX2 and the baseline lane builds: every bit as shading one fragment at a time.
+    let view = Mat4::look_at_rh(Vec3::new(0.0, 40.0, 200.0), Vec3::ZERO, Vec3::Y);
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let mut shaders: Vec<(Box<dyn FragmentShader>, Vec3)> = Vec::new();
+    for preset in [Preset::Original, Preset::Storm] {
+        let mut scene = preset.scene();
+        scene.lightning.enabled = preset == Preset::Storm;
+        for &(_, bit) in [("none", 0)].iter().chain(ocean_fragment::TERMS) {
+            let mut u = OceanFragmentUniforms::new(&scene, view);
+            u.off = stormsea::shaders::TermsOff(bit);
+            let light = u.light_pos;
+            shaders.push((Box::new(u), light));
+        }
+        for &(_, bit) in [("none", 0)].iter().chain(cloud::TERMS) {
+            let mut u = CloudFragmentUniforms::new(&scene, view);
+            u.off = stormsea::shaders::TermsOff(bit);
+            let light = u.light_pos;
+            shaders.push((Box::new(u), light));
+        }
+    }
+    let (mut checked, mut lit, mut foamy) = (0, 0, 0);
+    for baseline in [false, true] {
+        stormsea::lane::set_baseline_only(baseline);
+        for (shader, light) in &shaders {
+            for len in 1..=8 {
+                let data: Vec<[f32; 24]> = (0..len)
+                    .map(|k| {
+                        let pos = Vec3::new(next() * 900.0, next() * 30.0, -400.0 - next() * 500.0);
+                        let mut n = Vec3::new(next(), next().abs() + 0.2, next());
+                        if k % 2 == 0 {
+                            // Near the half vector of the light and the eye.
+                            let h = (*light - pos).normalize() + (-pos).normalize();
+                            n = h.normalize() + n * 0.01;
+                        }
+                        let mut d = [0.0; 24];
+                        d[..3].copy_from_slice(&pos.to_array());
+                        d[3..6].copy_from_slice(&n.to_array());
+                        d[6] = next() * 30.0;
+                        for v in &mut d[8..] {
+                            *v = next() * 2.0;
+                        }
+                        d
+                    })
+                    .collect();
+                let frags: Vec<Fragment> = data
+                    .iter()
+                    .enumerate()
+                    .map(|(k, d)| Fragment {
+                        x: k as u32,
+                        y: 3,
+                        depth: 0.5,
+                        var: &d[..8],
+                        ddx: &d[8..16],
+                        ddy: &d[16..24],
+                    })
+                    .collect();
+                let mut out = vec![Vec3::ZERO; len];
+                shader.shade_many(&frags, &mut out);
+                for (f, o) in frags.iter().zip(&out) {
+                    let one = shader.shade(f);
+                    assert_eq!(
+                        one.to_array().map(f32::to_bits),
+                        o.to_array().map(f32::to_bits),
+                        "{} at {:?}",
+                        shader.name(),
+                        f.var
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        // The terms the lanes must get right are exercised: a lit specular lobe, foam.
+        let u = OceanFragmentUniforms::new(&Preset::Original.scene(), view);
+        for _ in 0..2000 {
+            let pos = Vec3::new(next() * 900.0, next() * 30.0, -400.0 - next() * 500.0);
+            let h = ((u.light_pos - pos).normalize() + (-pos).normalize()).normalize();
+            let v = OceanVaryings {
+                view_pos: pos,
+                view_normal: h,
+                wave_height: next() * 30.0,
+            };
+            let t = ocean_terms(&u, &v, Vec2::ZERO);
+            lit += (t.specular.max_element() > 0.01) as u32;
+            foamy += (t.crest_foam > 0.0) as u32;
+        }
+    }
+    stormsea::lane::set_baseline_only(false);
+    assert_eq!(checked, 2 * shaders.len() * 36);
+    assert!(lit > 100 && foamy > 100, "lit {lit}, foamy {foamy}");
+}

@@ -141,6 +141,35 @@ impl Lane for F8Avx {
         F8Avx(select(o_nan, self.0, m))
     }
     #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        // wide: `o.is_nan().select(self, minps(self, o))`.
+        let m = avx!(_mm256_min_ps(self.0, o.0));
+        let o_nan = avx!(_mm256_cmp_ps::<_CMP_UNORD_Q>(o.0, o.0));
+        F8Avx(select(o_nan, self.0, m))
+    }
+    #[inline(always)]
+    fn frexp(self) -> (Self, Self) {
+        avx!({
+            let b = _mm256_castps_si256(self.0);
+            let m = _mm256_or_si256(
+                _mm256_and_si256(b, _mm256_set1_epi32(0x007f_ffff)),
+                _mm256_set1_epi32(0x3f80_0000),
+            );
+            let e = _mm256_and_si256(_mm256_srli_epi32::<23>(b), _mm256_set1_epi32(0xff));
+            (
+                F8Avx(_mm256_castsi256_ps(m)),
+                F8Avx(_mm256_sub_ps(_mm256_cvtepi32_ps(e), splat(127.0))),
+            )
+        })
+    }
+    #[inline(always)]
+    fn exp2i(self) -> Self {
+        avx!({
+            let e = _mm256_add_epi32(trunc_int(self.0), _mm256_set1_epi32(127));
+            F8Avx(_mm256_castsi256_ps(_mm256_slli_epi32::<23>(e)))
+        })
+    }
+    #[inline(always)]
     fn gt_select(self, o: Self, t: Self, f: Self) -> Self {
         let m = avx!(_mm256_cmp_ps::<_CMP_LT_OQ>(o.0, self.0));
         F8Avx(select(m, t.0, f.0))
@@ -267,6 +296,34 @@ mod tests {
         same(x / y, xa / ya, "div");
         same(-x, -xa, "neg");
         same(Lane::max(x, y), Lane::max(xa, ya), "max");
+        same(Lane::min(x, y), Lane::min(xa, ya), "min");
+        let ((m, e), (ma, ea)) = (x.frexp(), xa.frexp());
+        same(m, ma, "frexp mantissa");
+        same(e, ea, "frexp exponent");
+        same(Lane::floor(x).exp2i(), Lane::floor(xa).exp2i(), "exp2i");
+        // The one-lane forms: the same values lane by lane.
+        for k in 0..8 {
+            let one = |v: F8| v.to_array()[k].to_bits();
+            let (p, q) = (a[k], b[k]);
+            assert_eq!(
+                Lane::max(p, q).to_bits(),
+                one(Lane::max(x, y)),
+                "max {p} {q}"
+            );
+            assert_eq!(
+                Lane::min(p, q).to_bits(),
+                one(Lane::min(x, y)),
+                "min {p} {q}"
+            );
+            let (ms, es) = p.frexp();
+            assert_eq!((ms.to_bits(), es.to_bits()), (one(m), one(e)), "frexp {p}");
+            let f = Lane::floor(x);
+            assert_eq!(
+                Lane::floor(p).exp2i().to_bits(),
+                one(f.exp2i()),
+                "exp2i {p}"
+            );
+        }
         same(x.gt_select(y, x, y), xa.gt_select(ya, xa, ya), "gt_select");
         same(x.ge_select(y, y, x), xa.ge_select(ya, ya, xa), "ge_select");
         let ints = a.map(|v| v as i32);

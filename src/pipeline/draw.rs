@@ -62,7 +62,8 @@ pub struct Fragment<'a> {
     pub ddy: &'a [f32],
 }
 
-/// Most fragments [`FragmentShader::shade_rgba_many`] takes at once: one lane each.
+/// Most fragments [`FragmentShader::shade_many`] and [`FragmentShader::shade_rgba_many`]
+/// take at once: one lane each.
 pub const BATCH: usize = 8;
 
 /// A fragment shader: returns linear RGB (written to 8 bits as is, no gamma, like the GPU path).
@@ -79,9 +80,18 @@ pub trait FragmentShader: Sync {
         self.shade(frag).extend(1.0)
     }
 
-    /// [`FragmentShader::shade_rgba`] for up to [`BATCH`] fragments of one primitive, into
-    /// `out` (as long as `frags`). A shader with a costly term in lanes overrides it; the
-    /// result must equal shading each fragment alone, bit for bit.
+    /// [`FragmentShader::shade`] for up to [`BATCH`] fragments of one draw (of any of its
+    /// primitives), into `out` (as long as `frags`). A shader written in lanes overrides it;
+    /// the result must equal shading each fragment alone, bit for bit.
+    fn shade_many(&self, frags: &[Fragment], out: &mut [Vec3]) {
+        for (f, o) in frags.iter().zip(out) {
+            *o = self.shade(f);
+        }
+    }
+
+    /// [`FragmentShader::shade_rgba`] for up to [`BATCH`] fragments of one draw, into `out`
+    /// (as long as `frags`). A shader with a costly term in lanes overrides it; the result
+    /// must equal shading each fragment alone, bit for bit.
     fn shade_rgba_many(&self, frags: &[Fragment], out: &mut [Vec4]) {
         for (f, o) in frags.iter().zip(out) {
             *o = self.shade_rgba(f);

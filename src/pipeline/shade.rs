@@ -143,6 +143,7 @@ pub fn shade(
                 area: vec![0.0; px],
                 class: vec![0; px],
             };
+            let mut scratch = Scratch::default();
             // Block by block within the band: neighbouring pixels mostly fetch the same or
             // adjacent primitives, so blocks keep their vertices in cache (whole rows did not).
             for x0 in (0..width).step_by(BLOCK as usize) {
@@ -159,7 +160,17 @@ pub fn shade(
                         (&mut out.area[at.clone()], &mut out.class[at])
                     });
                     let (c, i, bg) = shade_span(
-                        prims, vis, background, &mut sh, y, x0, span, store, only, maps,
+                        prims,
+                        vis,
+                        background,
+                        &mut sh,
+                        &mut scratch,
+                        y,
+                        x0,
+                        span,
+                        store,
+                        only,
+                        maps,
                     );
                     if let (Some(t), true) = (t, c > 0) {
                         // The row's time, spread over the pixels a primitive covers.
@@ -212,9 +223,40 @@ pub fn shade(
 /// Side of the square blocks pixels are shaded in.
 const BLOCK: u32 = 32;
 
-/// Shades the pixels `x0..` of row `y` whose colours (as `store` says) `out` holds; returns how many have a
-/// covered sample, the shader runs, and how many took the background somewhere. Under multisampling the shader runs once per
-/// primitive among a pixel's samples, and each sample takes its primitive's colour.
+/// One shader run a span needs: primitive `r` at pixel `k` of the span (sample depth `depth`).
+#[derive(Clone, Copy)]
+struct Job {
+    k: u32,
+    draw: u32,
+    r: PrimRef,
+    depth: f32,
+}
+
+/// What a sample of a span takes besides a job's colour ([`Scratch::slot`]).
+const BLACK: u16 = u16::MAX;
+const BACKGROUND: u16 = u16::MAX - 1;
+/// [`Job::draw`] once the job is shaded.
+const SHADED: u32 = u32::MAX;
+
+/// A span's shader runs and where its samples take their colours, reused span to span.
+#[derive(Default)]
+struct Scratch {
+    jobs: Vec<Job>,
+    /// Per job: its colour, and the area of its primitive (for the probe's map).
+    color: Vec<Vec4>,
+    area: Vec<f32>,
+    /// Per sample of the span (`k * samples + j`): a job, [`BACKGROUND`] or [`BLACK`].
+    slot: Vec<u16>,
+    /// Jobs of one draw, batched for the shader.
+    batch: Vec<u16>,
+}
+
+/// Shades the pixels `x0..` of row `y` whose colours (as `store` says) `out` holds; returns
+/// how many have a covered sample, the shader runs, and how many took the background
+/// somewhere. Under multisampling the shader runs once per primitive among a pixel's
+/// samples, and each sample takes its primitive's colour. The span's shader runs are found
+/// first and shaded draw by draw in batches of up to [`BATCH`] (a shader in lanes shades a
+/// batch at once), then the samples take their colours.
 /// `maps`: per pixel of the span, the winning triangle's area and the output class, to fill.
 #[allow(clippy::too_many_arguments)]
 fn shade_span(
@@ -222,6 +264,7 @@ fn shade_span(
     vis: &VisBuffer,
     background: Background<'_>,
     sh: &mut Shader,
+    scratch: &mut Scratch,
     y: u32,
     x0: u32,
     out: &mut [[u8; 3]],
@@ -231,9 +274,72 @@ fn shade_span(
 ) -> (u64, u64, u64) {
     let width = vis.width as usize;
     let n = vis.samples();
-    let (mut covered, mut bg) = (0, 0);
-    let before = sh.invocations;
     let per = store.per_pixel(n);
+    let pixels = out.len() / per;
+    let Scratch {
+        jobs,
+        color,
+        area,
+        slot,
+        batch,
+    } = scratch;
+    jobs.clear();
+    slot.clear();
+    // Which primitive each sample shows: one job per primitive among a pixel's samples.
+    for k in 0..pixels {
+        let pixel = y as usize * width + x0 as usize + k;
+        let mut cells = [(0f32, NONE); 16];
+        for (j, c) in cells[..n].iter_mut().enumerate() {
+            *c = vis.get(pixel * n + j);
+        }
+        let base = slot.len();
+        for j in 0..n {
+            let (depth, r) = cells[j];
+            let s = if let Some(i) = cells[..j].iter().position(|c| c.1 == r) {
+                slot[base + i] // this primitive is shaded already
+            } else if only != Only::All && !only.wants(prims, r) {
+                BLACK
+            } else if r == NONE {
+                BACKGROUND
+            } else {
+                jobs.push(Job {
+                    k: k as u32,
+                    draw: prims.draw_of(r) as u32,
+                    r,
+                    depth,
+                });
+                (jobs.len() - 1) as u16
+            };
+            slot.push(s);
+        }
+    }
+    // The shader runs, draw by draw, in batches.
+    color.clear();
+    color.resize(jobs.len(), Vec4::ZERO);
+    area.clear();
+    area.resize(jobs.len(), 0.0);
+    let before = sh.invocations;
+    let mut next = 0;
+    while next < jobs.len() {
+        let d = jobs[next].draw;
+        batch.clear();
+        for i in next..jobs.len() {
+            if jobs[i].draw == d {
+                jobs[i].draw = SHADED;
+                batch.push(i as u16);
+                if batch.len() == BATCH {
+                    run_batch(prims, sh, jobs, batch, x0, y, color, area);
+                    batch.clear();
+                }
+            }
+        }
+        run_batch(prims, sh, jobs, batch, x0, y, color, area);
+        while next < jobs.len() && jobs[next].draw == SHADED {
+            next += 1;
+        }
+    }
+    // Each sample takes its colour.
+    let (mut covered, mut bg) = (0, 0);
     for (k, (x, dst)) in (x0..).zip(out.chunks_exact_mut(per)).enumerate() {
         // The samples' colours: in place, or (resolving) on the stack until the pixel's done.
         let mut samples = [[0u8; 3]; 16];
@@ -242,34 +348,27 @@ fn shade_span(
         } else {
             (&mut samples[..n], Some(dst))
         };
-        let pixel = y as usize * width + x as usize;
-        let mut cells = [(0f32, NONE); 16];
-        for (j, c) in cells[..n].iter_mut().enumerate() {
-            *c = vis.get(pixel * n + j);
-        }
-        let cells = &cells[..n];
+        let slots = &slot[k * n..(k + 1) * n];
         let mut any = false;
-        for (j, &(depth, r)) in cells.iter().enumerate() {
-            if let Some(k) = cells[..j].iter().position(|c| c.1 == r) {
-                px[j] = px[k]; // this primitive is shaded already
-                continue;
-            }
-            if only != Only::All && !only.wants(prims, r) {
-                continue;
-            }
-            px[j] = if r == NONE {
-                bg += 1;
-                unorm(background(x, y))
-            } else {
-                let c = sh.shade(prims, r, x, y, depth);
-                if let Some((area, class)) = &mut maps {
-                    if !any {
-                        area[k] = sh.area();
+        let mut back = None;
+        for (p, &s) in px.iter_mut().zip(slots) {
+            *p = match s {
+                BLACK => [0; 3],
+                BACKGROUND => *back.get_or_insert_with(|| {
+                    bg += 1;
+                    unorm(background(x, y))
+                }),
+                i => {
+                    let i = i as usize;
+                    if let Some((areas, class)) = &mut maps {
+                        if !any {
+                            areas[k] = area[i];
+                        }
+                        class[k] |= classify_output(color[i]);
                     }
-                    class[k] |= classify_output(c);
+                    any = true;
+                    unorm(color[i].truncate())
                 }
-                any = true;
-                unorm(c.truncate())
             };
         }
         if let Some(dst) = resolve_into {
@@ -278,6 +377,36 @@ fn shade_span(
         covered += any as u64;
     }
     (covered, sh.invocations - before, bg)
+}
+
+/// Shades the jobs `batch` (of one draw) of a span of row `y` from `x0`, storing each
+/// one's colour and its primitive's area.
+#[allow(clippy::too_many_arguments)]
+fn run_batch(
+    prims: &Prims<'_>,
+    sh: &mut Shader,
+    jobs: &[Job],
+    batch: &[u16],
+    x0: u32,
+    y: u32,
+    color: &mut [Vec4],
+    area: &mut [f32],
+) {
+    if batch.is_empty() {
+        return;
+    }
+    let m = batch.len();
+    let mut at = [(NONE, 0, 0, 0.0); BATCH];
+    for (a, &b) in at.iter_mut().zip(batch) {
+        let jb = jobs[b as usize];
+        *a = (jb.r, x0 + jb.k, y, jb.depth);
+    }
+    let (mut rgba, mut areas) = ([Vec4::ZERO; BATCH], [0.0; BATCH]);
+    sh.shade_many(prims, &at[..m], &mut rgba[..m], &mut areas[..m]);
+    for (k, &b) in batch.iter().enumerate() {
+        color[b as usize] = rgba[k];
+        area[b as usize] = areas[k];
+    }
 }
 
 /// Runs fragment shaders, keeping the last primitive's setup while pixels share it.
@@ -305,54 +434,41 @@ impl Shader {
         })
     }
 
-    /// The colour and alpha of primitive `r` at pixel `(x, y)`: varyings interpolated at
-    /// the pixel centre (GLSL's default, also under multisampling), derivatives over the quad.
-    pub(super) fn shade(
-        &mut self,
-        prims: &Prims<'_>,
-        r: PrimRef,
-        x: u32,
-        y: u32,
-        depth: f32,
-    ) -> Vec4 {
-        let q = self.interpolate(prims, r, x, y);
-        let n = self.cached.as_ref().unwrap().n;
-        let frag = q.fragment(x, y, depth, n);
-        let draw = &prims.draws[self.cached.as_ref().unwrap().draw];
-        match draw.blend {
-            Blend::Opaque => draw.shader.shade(&frag).extend(1.0),
-            Blend::Over => draw.shader.shade_rgba(&frag),
-        }
-    }
-
-    /// [`Shader::shade`] for up to [`BATCH`] pixels `(x, y, depth)` of primitive `r`, into
-    /// `out`: the same colours, with the shader given them all at once
-    /// ([`FragmentShader::shade_rgba_many`](super::FragmentShader::shade_rgba_many)).
+    /// The colours and alphas of up to [`BATCH`] fragments `(r, x, y, depth)` of one draw,
+    /// into `out`, and the area of each one's primitive into `areas`: varyings interpolated at
+    /// the pixel centre (GLSL's default, also under multisampling), derivatives over the
+    /// quad, and the shader given them all at once ([`FragmentShader::shade_many`]).
+    ///
+    /// [`FragmentShader::shade_many`]: super::FragmentShader::shade_many
     pub(super) fn shade_many(
         &mut self,
         prims: &Prims<'_>,
-        r: PrimRef,
-        at: &[(u32, u32, f32)],
+        at: &[(PrimRef, u32, u32, f32)],
         out: &mut [Vec4],
+        areas: &mut [f32],
     ) {
-        debug_assert!(at.len() <= BATCH && out.len() == at.len());
+        debug_assert!(at.len() <= BATCH && out.len() == at.len() && areas.len() == at.len());
         let mut qs = [Interpolated::default(); BATCH];
-        for (q, &(x, y, _)) in qs.iter_mut().zip(at) {
+        for ((q, &(r, x, y, _)), a) in qs.iter_mut().zip(at).zip(areas.iter_mut()) {
             *q = self.interpolate(prims, r, x, y);
+            *a = self.area();
         }
         let Current { n, draw, .. } = *self.cached.as_ref().unwrap();
         let draw = &prims.draws[draw];
         let frags: [Fragment<'_>; BATCH] = std::array::from_fn(|k| {
-            let (x, y, depth) = at.get(k).copied().unwrap_or_default();
+            let (_, x, y, depth) = at.get(k).copied().unwrap_or((NONE, 0, 0, 0.0));
             qs[k].fragment(x, y, depth, n)
         });
+        let frags = &frags[..at.len()];
         match draw.blend {
             Blend::Opaque => {
-                for (f, o) in frags.iter().zip(out) {
-                    *o = draw.shader.shade(f).extend(1.0);
+                let mut rgb = [Vec3::ZERO; BATCH];
+                draw.shader.shade_many(frags, &mut rgb[..at.len()]);
+                for (o, c) in out.iter_mut().zip(rgb) {
+                    *o = c.extend(1.0);
                 }
             }
-            Blend::Over => draw.shader.shade_rgba_many(&frags[..at.len()], out),
+            Blend::Over => draw.shader.shade_rgba_many(frags, out),
         }
     }
 

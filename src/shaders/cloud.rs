@@ -5,7 +5,8 @@
 //! with `R = reflect(-L, N)`. With [`LightSpace::World`] the light position is used
 //! untransformed against view-space fragments, the shipped code's bug.
 
-use super::{reflect, TermsOff};
+use super::{gather, TermsOff};
+use crate::lane::{pow, Lane, V3};
 use crate::pipeline::{Fragment, FragmentShader};
 use crate::scene::{LightSpace, Scene};
 use glam::{Mat3, Mat4, Vec3, Vec4};
@@ -103,31 +104,84 @@ pub struct CloudTerms {
     pub specular: f32,
 }
 
-pub fn cloud_terms(u: &CloudFragmentUniforms, v: &CloudVaryings) -> CloudTerms {
-    let n = v.view_normal.normalize_or_zero();
-    let l = (u.light_pos - v.view_pos).normalize_or_zero();
-    let view = (-v.view_pos).normalize_or_zero();
-    let r = reflect(-l, n);
+/// The Phong terms in any lanes: the one copy of the formula ([`cloud_terms`] runs it on one
+/// lane, [`FragmentShader::shade_many`] on eight).
+#[inline(always)]
+pub fn cloud_terms_lanes<L: Lane>(
+    u: &CloudFragmentUniforms,
+    pos: V3<L>,
+    normal: V3<L>,
+) -> (L, L, L) {
+    let c = L::splat;
+    let n = normal.normalize_or_zero();
+    let l = (V3::splat(u.light_pos) - pos).normalize_or_zero();
+    let view = (-pos).normalize_or_zero();
+    // reflect(-l, n) = i - 2 dot(n, i) n
+    let i = -l;
+    let r = i - n.scale(c(2.0) * n.dot(i));
     let off = u.off;
+    (
+        c(if off.on(AMBIENT) { u.ambient } else { 0.0 }),
+        if off.on(DIFFUSE) {
+            n.dot(l).max(c(0.0))
+        } else {
+            c(0.0)
+        },
+        if off.on(SPECULAR) {
+            c(u.specular) * pow(view.dot(r).max(c(0.0)), u.shininess)
+        } else {
+            c(0.0)
+        },
+    )
+}
+
+pub fn cloud_terms(u: &CloudFragmentUniforms, v: &CloudVaryings) -> CloudTerms {
+    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
+    let (ambient, diffuse, specular) = cloud_terms_lanes(u, v3(v.view_pos), v3(v.view_normal));
     CloudTerms {
-        ambient: if off.on(AMBIENT) { u.ambient } else { 0.0 },
-        diffuse: if off.on(DIFFUSE) {
-            n.dot(l).max(0.0)
-        } else {
-            0.0
-        },
-        specular: if off.on(SPECULAR) {
-            u.specular * view.dot(r).max(0.0).powf(u.shininess)
-        } else {
-            0.0
-        },
+        ambient,
+        diffuse,
+        specular,
     }
+}
+
+/// cloud_light.frag `main` in any lanes.
+#[inline(always)]
+fn cloud_fragment_lanes<L: Lane>(u: &CloudFragmentUniforms, pos: V3<L>, normal: V3<L>) -> V3<L> {
+    let (a, d, s) = cloud_terms_lanes(u, pos, normal);
+    V3::splat(u.color)
+        .scale(a + d + s)
+        .times(V3::splat(u.light_color))
 }
 
 /// cloud_light.frag `main`.
 pub fn cloud_fragment(u: &CloudFragmentUniforms, v: &CloudVaryings) -> Vec3 {
-    let t = cloud_terms(u, v);
-    (t.ambient + t.diffuse + t.specular) * u.color * u.light_color
+    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
+    cloud_fragment_lanes(u, v3(v.view_pos), v3(v.view_normal)).lane(0)
+}
+
+/// cloud_light.frag for fragments in lanes of `L::LANES` (the last group padded with its first
+/// fragment), into `out`.
+#[inline(always)]
+fn cloud_many_lanes<L: Lane>(u: &CloudFragmentUniforms, frags: &[Fragment], out: &mut [Vec3]) {
+    for (fs, os) in frags.chunks(L::LANES).zip(out.chunks_mut(L::LANES)) {
+        let var = |i: usize| gather::<L>(|k| fs.get(k).unwrap_or(&fs[0]).var[i]);
+        let rgb = cloud_fragment_lanes(
+            u,
+            V3::new(var(0), var(1), var(2)),
+            V3::new(var(3), var(4), var(5)),
+        );
+        for (k, o) in os.iter_mut().enumerate() {
+            *o = rgb.lane(k);
+        }
+    }
+}
+
+crate::lane::simd_kernel! {
+    /// cloud_light.frag for up to [`BATCH`](crate::pipeline::BATCH) fragments, eight lanes at
+    /// once.
+    fn cloud_fragment_many(u: &CloudFragmentUniforms, frags: &[Fragment], out: &mut [Vec3])
+        => cloud_many_lanes
 }
 
 impl FragmentShader for CloudFragmentUniforms {
@@ -137,5 +191,9 @@ impl FragmentShader for CloudFragmentUniforms {
 
     fn shade(&self, f: &Fragment) -> Vec3 {
         cloud_fragment(self, &CloudVaryings::read(f.var))
+    }
+
+    fn shade_many(&self, frags: &[Fragment], out: &mut [Vec3]) {
+        cloud_fragment_many(self, frags, out);
     }
 }

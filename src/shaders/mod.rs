@@ -8,6 +8,7 @@ pub mod lightning;
 pub mod ocean_fragment;
 pub mod ocean_vertex;
 
+use crate::lane::Lane;
 use glam::Vec3;
 
 /// Terms of a shader switched off, one bit each (the shader's `TERMS` list names them). The
@@ -24,9 +25,9 @@ impl TermsOff {
     }
 }
 
-/// GLSL `mix` for scalars.
-#[inline]
-pub fn mix(a: f32, b: f32, t: f32) -> f32 {
+/// GLSL `mix` for scalars (in any lanes).
+#[inline(always)]
+pub fn mix<L: Lane>(a: L, b: L, t: L) -> L {
     a + (b - a) * t
 }
 
@@ -36,14 +37,32 @@ pub fn mix3(a: Vec3, b: Vec3, t: f32) -> Vec3 {
     a + (b - a) * t
 }
 
-/// GLSL `smoothstep` (0 below `e0`, 1 above `e1`; a step at `e0` when `e0 == e1`).
-#[inline]
-pub fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+/// GLSL `clamp(x, lo, hi)` in any lanes (NaN to `lo`).
+#[inline(always)]
+pub fn clamp<L: Lane>(x: L, lo: f32, hi: f32) -> L {
+    x.max(L::splat(lo)).min(L::splat(hi))
+}
+
+/// GLSL `smoothstep` in any lanes (0 below `e0`, 1 above `e1`; a step at `e0` when
+/// `e0 == e1`).
+#[inline(always)]
+pub fn smoothstep<L: Lane>(e0: f32, e1: f32, x: L) -> L {
+    let c = L::splat;
     if e1 <= e0 {
-        return if x < e0 { 0.0 } else { 1.0 };
+        return c(e0).gt_select(x, c(0.0), c(1.0));
     }
-    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
+    let t = clamp((x - c(e0)) / c(e1 - e0), 0.0, 1.0);
+    t * t * (c(3.0) - c(2.0) * t)
+}
+
+/// Lanes holding `f(lane)` (the fragments' values gathered into lanes).
+#[inline(always)]
+pub(crate) fn gather<L: Lane>(f: impl Fn(usize) -> f32) -> L {
+    let mut a = L::Array::default();
+    for (k, v) in a.as_mut().iter_mut().enumerate() {
+        *v = f(k);
+    }
+    L::from_array(a)
 }
 
 /// GLSL `reflect(i, n) = i - 2 dot(n, i) n`.

@@ -5,7 +5,8 @@
 //! [`ocean_terms`] computes each term on its own, so tests and the profiler can look at
 //! them one by one; [`ocean_fragment`] combines them exactly as the GLSL does.
 
-use super::{mix, mix3, smoothstep, TermsOff};
+use super::{clamp, gather, mix, smoothstep, TermsOff};
+use crate::lane::{pow, Lane, V2, V3};
 use crate::noise::{fbm, HashMode, FRAGMENT_HASH};
 use crate::pipeline::{Fragment, FragmentShader};
 use crate::scene::{FoamModel, Scene, ShadingModel};
@@ -180,87 +181,149 @@ pub struct OceanTerms {
     pub fog: f32,
 }
 
-/// The terms of ocean.frag; `dh` is `(dFdx(waveHeight), dFdy(waveHeight))`.
-pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> OceanTerms {
+/// [`OceanVaryings`] in lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct VaryingLanes<L> {
+    pub view_pos: V3<L>,
+    pub view_normal: V3<L>,
+    pub wave_height: L,
+}
+
+/// [`OceanTerms`] in lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct TermLanes<L> {
+    pub ambient: V3<L>,
+    pub diffuse: V3<L>,
+    pub specular: V3<L>,
+    pub fresnel: L,
+    pub distance_factor: L,
+    pub water: V3<L>,
+    pub crest_foam: L,
+    pub steepness: L,
+    pub streaks: L,
+    pub flash_diffuse: V3<L>,
+    pub flash_specular: V3<L>,
+    pub foam: L,
+    pub fog: L,
+}
+
+/// `f(x, y)` in the lanes where `on`, 0 elsewhere: the noise the shader only needs on some
+/// fragments, one lane at a time.
+#[inline(always)]
+fn lanes_where<L: Lane>(on: L, x: L, y: L, f: impl Fn(Vec2) -> f32) -> L {
+    let (on, x, y) = (on.to_array(), x.to_array(), y.to_array());
+    let mut out = L::Array::default();
+    for k in 0..L::LANES {
+        if on.as_ref()[k] != 0.0 {
+            out.as_mut()[k] = f(Vec2::new(x.as_ref()[k], y.as_ref()[k]));
+        }
+    }
+    L::from_array(out)
+}
+
+/// The terms of ocean.frag in any lanes: the one copy of the shader's formula ([`ocean_terms`]
+/// runs it on one lane, [`FragmentShader::shade_many`] on eight). `dh` is
+/// `(dFdx(waveHeight), dFdy(waveHeight))`.
+#[inline(always)]
+pub fn ocean_terms_lanes<L: Lane>(
+    u: &OceanFragmentUniforms,
+    v: &VaryingLanes<L>,
+    dh: V2<L>,
+) -> TermLanes<L> {
+    let c = L::splat;
+    let zero = V3::splat(Vec3::ZERO);
     let pos = v.view_pos;
     let n = v.view_normal.normalize_or_zero();
     let view = (-pos).normalize_or_zero();
-    let l = (u.light_pos - pos).normalize_or_zero();
+    let l = (V3::splat(u.light_pos) - pos).normalize_or_zero();
     let h = (l + view).normalize_or_zero();
     let dist = pos.length();
     let df = match u.model {
-        ShadingModel::Shipped => 1.0,
-        ShadingModel::Report => 1.0 - smoothstep(u.distance[0], u.distance[1], dist),
+        ShadingModel::Shipped => c(1.0),
+        ShadingModel::Report => c(1.0) - smoothstep(u.distance[0], u.distance[1], dist),
     };
 
     let off = u.off;
-    let ambient = u.ambient * u.light_color * df;
+    let light = V3::splat(u.light_color);
+    let ambient = V3::splat(u.ambient * u.light_color).scale(df);
     let diffuse = if off.on(DIFFUSE) {
-        n.dot(l).max(0.0) * u.light_color
+        light.scale(n.dot(l).max(c(0.0)))
     } else {
-        Vec3::ZERO
+        zero
     };
     let specular = if off.on(SPECULAR) {
-        u.specular * n.dot(h).max(0.0).powf(u.shininess) * u.light_color * df
+        light
+            .scale(c(u.specular) * pow(n.dot(h).max(c(0.0)), u.shininess))
+            .scale(df)
     } else {
-        Vec3::ZERO
+        zero
     };
     let fresnel = if off.on(FRESNEL) {
-        mix(
-            u.fresnel[0],
-            u.fresnel[1],
-            (1.0 - n.dot(view).max(0.0)).powi(4),
-        ) * df
+        let f = c(1.0) - n.dot(view).max(c(0.0));
+        let f2 = f * f;
+        mix(c(u.fresnel[0]), c(u.fresnel[1]), f2 * f2) * df
     } else {
-        0.0
+        c(0.0)
     };
 
-    let (mut flash_diffuse, mut flash_specular) = (Vec3::ZERO, Vec3::ZERO);
+    let (mut flash_diffuse, mut flash_specular) = (zero, zero);
     if let (Some(f), true) = (&u.flash, off.on(FLASH)) {
         // Lit like the main light, by the flash's own direction and falloff.
-        let (c, lf) = f.sea_light(pos);
+        let mut dirs = [Vec3::ZERO; 8];
+        let col = V3::from_fn(|k| {
+            let (col, dir) = f.sea_light(pos.lane(k));
+            dirs[k] = dir;
+            col
+        });
+        let lf = V3::from_fn(|k| dirs[k]);
         let hf = (lf + view).normalize_or_zero();
-        flash_diffuse = n.dot(lf).max(0.0) * c;
-        flash_specular = u.specular * n.dot(hf).max(0.0).powf(u.shininess) * c;
+        flash_diffuse = col.scale(n.dot(lf).max(c(0.0)));
+        flash_specular = col.scale(c(u.specular) * pow(n.dot(hf).max(c(0.0)), u.shininess));
     }
 
     let mut water = if off.on(DEPTH_COLOUR) {
-        let depth_factor = ((v.wave_height + 25.0) / 50.0).clamp(0.0, 1.0);
-        mix3(u.deep, u.shallow, depth_factor)
+        let depth_factor = clamp((v.wave_height + c(25.0)) / c(50.0), 0.0, 1.0);
+        V3::splat(u.deep).mix(V3::splat(u.shallow), depth_factor)
     } else {
-        u.deep
+        V3::splat(u.deep)
     };
     if u.model == ShadingModel::Report {
-        water = mix3(water, u.fog_color, u.far_mute * (1.0 - df));
+        water = water.mix(V3::splat(u.fog_color), c(u.far_mute) * (c(1.0) - df));
     }
 
-    let mut crest_foam = 0.0;
-    let mut streaks = 0.0;
+    let mut crest_foam = c(0.0);
+    let mut streaks = c(0.0);
     if u.foam_model == FoamModel::Streaks {
         if off.on(STREAK_FOAM) {
-            streaks = streak_foam(&u.streaks, u.hash, u.time, v);
+            streaks = streak_foam_lanes(&u.streaks, u.hash, u.time, v);
         }
-    } else if v.wave_height > u.crest_height && off.on(CREST_FOAM) {
-        let p = Vec2::new(pos.x, pos.z) * u.noise_scale + Vec2::splat(u.noise_speed * u.time);
-        crest_foam = (v.wave_height - u.crest_height) / u.crest_range
-            * fbm(u.hash, FRAGMENT_HASH, p)
-            * u.crest_strength;
+    } else if off.on(CREST_FOAM) {
+        let above = v.wave_height.gt_select(c(u.crest_height), c(1.0), c(0.0));
+        let drift = c(u.noise_speed * u.time);
+        let (px, pz) = (
+            pos.x * c(u.noise_scale) + drift,
+            pos.z * c(u.noise_scale) + drift,
+        );
+        let noise = lanes_where(above, px, pz, |p| fbm(u.hash, FRAGMENT_HASH, p));
+        crest_foam = v.wave_height.gt_select(
+            c(u.crest_height),
+            (v.wave_height - c(u.crest_height)) / c(u.crest_range) * noise * c(u.crest_strength),
+            c(0.0),
+        );
     }
-    let steepness = 0.5 * dh.length();
+    let steepness = c(0.5) * dh.dot(dh).sqrt();
     let mut foam = crest_foam.max(streaks);
-    if u.foam_model == FoamModel::Shipped
-        && steepness > u.steepness_threshold
-        && off.on(STEEPNESS_FOAM)
-    {
-        foam = foam.max((steepness - u.steepness_threshold) * u.steepness_gain);
+    if u.foam_model == FoamModel::Shipped && off.on(STEEPNESS_FOAM) {
+        let thr = c(u.steepness_threshold);
+        foam = steepness.gt_select(thr, foam.max((steepness - thr) * c(u.steepness_gain)), foam);
     }
-    let foam = foam.clamp(0.0, u.foam_max);
+    let foam = clamp(foam, 0.0, u.foam_max);
     let fog = if off.on(FOG) {
-        (dist * u.fog_density * u.fog_scale).clamp(0.0, u.fog_max)
+        clamp(dist * c(u.fog_density) * c(u.fog_scale), 0.0, u.fog_max)
     } else {
-        0.0
+        c(0.0)
     };
-    OceanTerms {
+    TermLanes {
         ambient,
         diffuse,
         specular,
@@ -277,42 +340,136 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
     }
 }
 
+/// The terms of ocean.frag at one fragment ([`ocean_terms_lanes`] on one lane); `dh` is
+/// `(dFdx(waveHeight), dFdy(waveHeight))`.
+pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> OceanTerms {
+    let t = ocean_terms_lanes(u, &one_lane(v), V2::new(dh.x, dh.y));
+    let v3 = |v: V3<f32>| v.lane(0);
+    OceanTerms {
+        ambient: v3(t.ambient),
+        diffuse: v3(t.diffuse),
+        specular: v3(t.specular),
+        fresnel: t.fresnel,
+        distance_factor: t.distance_factor,
+        water: v3(t.water),
+        crest_foam: t.crest_foam,
+        steepness: t.steepness,
+        streaks: t.streaks,
+        flash_diffuse: v3(t.flash_diffuse),
+        flash_specular: v3(t.flash_specular),
+        foam: t.foam,
+        fog: t.fog,
+    }
+}
+
+fn one_lane(v: &OceanVaryings) -> VaryingLanes<f32> {
+    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
+    VaryingLanes {
+        view_pos: v3(v.view_pos),
+        view_normal: v3(v.view_normal),
+        wave_height: v.wave_height,
+    }
+}
+
 /// Streaky foam: `strength * smoothstep(slope, 1 - N.y) * smoothstep(height, h) *
 /// smoothstep(noise, fbm(q))`, with N the world-space normal and `q` the world position in
 /// wind coordinates, `(along * scale[0] - speed * t, across * scale[1])`: much finer across
-/// the wind than along it, so the noise makes streaks, and drifting downwind.
-pub fn streak_foam(s: &StreakUniforms, hash: HashMode, time: f32, v: &OceanVaryings) -> f32 {
-    let n = (Mat3::from_mat4(s.inv_view) * v.view_normal).normalize_or_zero();
-    let world = s.inv_view.transform_point3(v.view_pos);
-    let slope = smoothstep(s.slope[0], s.slope[1], 1.0 - n.y);
+/// the wind than along it, so the noise makes streaks, and drifting downwind. In any lanes;
+/// the noise runs only where the slope and height terms are not zero.
+#[inline(always)]
+pub fn streak_foam_lanes<L: Lane>(
+    s: &StreakUniforms,
+    hash: HashMode,
+    time: f32,
+    v: &VaryingLanes<L>,
+) -> L {
+    let c = L::splat;
+    let n = V3::transform(Mat3::from_mat4(s.inv_view), v.view_normal).normalize_or_zero();
+    let world = V3::transform_point(s.inv_view, v.view_pos);
+    let slope = smoothstep(s.slope[0], s.slope[1], c(1.0) - n.y);
     let crest = smoothstep(s.height[0], s.height[1], v.wave_height);
-    if slope * crest == 0.0 {
-        return 0.0;
-    }
-    let p = Vec2::new(world.x, world.z);
+    let gate = slope * crest;
     let d = s.direction;
-    let along = p.dot(d);
-    let across = p.dot(Vec2::new(-d.y, d.x));
-    let q = Vec2::new(along * s.scale[0] - s.speed * time, across * s.scale[1]);
-    let streak = smoothstep(s.noise[0], s.noise[1], fbm(hash, FRAGMENT_HASH, q));
-    s.strength * slope * crest * streak
+    let along = world.x * c(d.x) + world.z * c(d.y);
+    let across = world.x * c(-d.y) + world.z * c(d.x);
+    let (qx, qy) = (
+        along * c(s.scale[0]) - c(s.speed * time),
+        across * c(s.scale[1]),
+    );
+    let noise = lanes_where(gate, qx, qy, |q| fbm(hash, FRAGMENT_HASH, q));
+    let streak = smoothstep(s.noise[0], s.noise[1], noise);
+    let f = c(s.strength) * slope * crest * streak;
+    gate.gt_select(c(0.0), f, c(0.0))
+}
+
+/// [`streak_foam_lanes`] at one fragment.
+pub fn streak_foam(s: &StreakUniforms, hash: HashMode, time: f32, v: &OceanVaryings) -> f32 {
+    streak_foam_lanes(s, hash, time, &one_lane(v))
+}
+
+/// Combines the terms as ocean.frag's `main` does, in any lanes.
+#[inline(always)]
+pub fn combine_lanes<L: Lane>(u: &OceanFragmentUniforms, t: &TermLanes<L>) -> V3<L> {
+    let lit = if u.flash.is_some() {
+        t.water.times(t.ambient + t.diffuse + t.flash_diffuse) + t.specular + t.flash_specular
+    } else {
+        t.water.times(t.ambient + t.diffuse) + t.specular
+    };
+    let lit = lit.mix(V3::splat(u.sky), L::splat(u.sky_mix) * t.fresnel);
+    let color = lit.mix(V3::splat(u.foam_color), t.foam);
+    color.mix(V3::splat(u.fog_color), t.fog)
 }
 
 /// Combines the terms as ocean.frag's `main` does.
 pub fn combine(u: &OceanFragmentUniforms, t: &OceanTerms) -> Vec3 {
-    let lit = if u.flash.is_some() {
-        t.water * (t.ambient + t.diffuse + t.flash_diffuse) + t.specular + t.flash_specular
-    } else {
-        t.water * (t.ambient + t.diffuse) + t.specular
+    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
+    let t = TermLanes {
+        ambient: v3(t.ambient),
+        diffuse: v3(t.diffuse),
+        specular: v3(t.specular),
+        fresnel: t.fresnel,
+        distance_factor: t.distance_factor,
+        water: v3(t.water),
+        crest_foam: t.crest_foam,
+        steepness: t.steepness,
+        streaks: t.streaks,
+        flash_diffuse: v3(t.flash_diffuse),
+        flash_specular: v3(t.flash_specular),
+        foam: t.foam,
+        fog: t.fog,
     };
-    let lit = mix3(lit, u.sky, u.sky_mix * t.fresnel);
-    let color = mix3(lit, u.foam_color, t.foam);
-    mix3(color, u.fog_color, t.fog)
+    combine_lanes(u, &t).lane(0)
 }
 
 /// ocean.frag `main`.
 pub fn ocean_fragment(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Vec3 {
     combine(u, &ocean_terms(u, v, dh))
+}
+
+/// ocean.frag `main` for fragments in lanes of `L::LANES` (the last group padded with its
+/// first fragment), into `out`.
+#[inline(always)]
+fn ocean_fragment_lanes<L: Lane>(u: &OceanFragmentUniforms, frags: &[Fragment], out: &mut [Vec3]) {
+    for (fs, os) in frags.chunks(L::LANES).zip(out.chunks_mut(L::LANES)) {
+        let get = |k: usize| fs.get(k).unwrap_or(&fs[0]);
+        let var = |i: usize| gather::<L>(|k| get(k).var[i]);
+        let v = VaryingLanes {
+            view_pos: V3::new(var(0), var(1), var(2)),
+            view_normal: V3::new(var(3), var(4), var(5)),
+            wave_height: var(6),
+        };
+        let dh = V2::new(gather(|k| get(k).ddx[6]), gather(|k| get(k).ddy[6]));
+        let rgb = combine_lanes(u, &ocean_terms_lanes(u, &v, dh));
+        for (k, o) in os.iter_mut().enumerate() {
+            *o = rgb.lane(k);
+        }
+    }
+}
+
+crate::lane::simd_kernel! {
+    /// ocean.frag for up to [`BATCH`](crate::pipeline::BATCH) fragments, eight lanes at once.
+    fn ocean_fragment_many(u: &OceanFragmentUniforms, frags: &[Fragment], out: &mut [Vec3])
+        => ocean_fragment_lanes
 }
 
 impl FragmentShader for OceanFragmentUniforms {
@@ -323,5 +480,9 @@ impl FragmentShader for OceanFragmentUniforms {
     fn shade(&self, f: &Fragment) -> Vec3 {
         let v = OceanVaryings::read(f.var);
         ocean_fragment(self, &v, Vec2::new(f.ddx[6], f.ddy[6]))
+    }
+
+    fn shade_many(&self, frags: &[Fragment], out: &mut [Vec3]) {
+        ocean_fragment_many(self, frags, out);
     }
 }
