@@ -654,8 +654,8 @@ impl Report {
                 let sa = &self.setup_alone;
                 let _ = writeln!(
                     o,
-                    "  of which setup{:>10.1}{:>9.1}{:>9.1}           classify, clip, set up, \
-                     timed alone; the rest is rasterization",
+                    "  of which setup{:>10.1}{:>9.1}{:>9.1}           classify, clip, coarse test, set \
+                     up, timed alone on the finished frame; the rest is rasterization",
                     sa.median_ms, sa.min_ms, sa.max_ms
                 );
             }

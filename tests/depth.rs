@@ -91,7 +91,12 @@ fn equal_depth_keeps_the_first_drawn_across_reordered_chunks() {
     tris[CHUNK + 1..CHUNK + 3].copy_from_slice(&quad_green);
     let (img, c) = draw(clip, vars, tris, W, H);
     assert_eq!(c.chunks, 2);
-    assert_eq!(c.triangles_degenerate, 2 * CHUNK as u64 - 4);
+    // The point triangles are degenerate, or skipped before setup where the quads' coarse
+    // depth already hides them.
+    assert_eq!(
+        c.triangles_degenerate + c.triangles_hidden,
+        2 * CHUNK as u64 - 4
+    );
     assert_eq!(img.pixel(7, 9), [255, 0, 0]);
     assert_eq!(img.pixel(1, 14), [255, 0, 0]);
 }

@@ -41,13 +41,16 @@ fn counters_do_not_depend_on_threads() {
             .stats
             .counters
     };
-    // All but the depth-test rejections, the triangles the coarse depth buffer skipped and the
-    // fragments tested, which count what happened when tested, and so the order chunks ran
-    // in (documented on the fields).
+    // All but the depth-test rejections, the triangles the coarse depth buffer skipped, the
+    // setup outcomes of those it did not skip before setup, and the fragments tested, which
+    // count what happened when tested, and so the order chunks ran in (documented on the
+    // fields).
     let (mut a, mut b) = (stats(1), stats(2));
     for c in [&mut a, &mut b] {
         assert!(c.depth_rejected > 0 && c.triangles_hidden > 0 && c.fragments > 0);
         (c.depth_rejected, c.triangles_hidden, c.fragments) = (0, 0, 0);
+        (c.triangles_set_up, c.triangles_no_sample) = (0, 0);
+        (c.triangles_degenerate, c.triangles_backface) = (0, 0);
     }
     assert_eq!(a, b);
 }

@@ -5,7 +5,8 @@
 //! against the frame's visibility buffer, except where a coarse depth buffer (a bound per
 //! 4x4-pixel tile, refreshed after every batch of triangles) shows the triangle hidden: far
 //! water behind nearer waves and cloud spheres behind nearer ones are mostly skipped so,
-//! without changing any sample's result.
+//! without changing any sample's result. The coarse test runs first on the corners' float
+//! bounds, before setup (most hidden triangles are never set up), and again per tile.
 //!
 //! The buffer keeps, per sample, the least `(depth, reference)` pair packed in one `u64`:
 //! window depth first (cleared to 1.0, as glClearDepth; only `depth < 1` passes), then the
@@ -162,6 +163,22 @@ impl VisBuffer {
         }
     }
 
+    /// Whether the coarse depth buffer shows a triangle (window positions, inside the guard
+    /// band) hidden before it is set up: its depth can be no nearer than its corners' least
+    /// (with [`nearest_key`]'s margin), and its samples lie in [`float_box`]. Boxes of more
+    /// than 3x3 tiles are left to setup.
+    #[inline(always)]
+    fn hides(&self, pos: &[glam::Vec4; 3]) -> bool {
+        let Some((x0, y0, x1, y1)) = float_box(pos, self.width, self.height) else {
+            return false;
+        };
+        let [a, b, c] = pos;
+        let lo = min(min(a.z, b.z), c.z) as f64;
+        let big = max(max(a.z.abs(), b.z.abs()), c.z.abs()) as f64;
+        let key = ordered((lo - big * (1.0 / (1u64 << 20) as f64)) as f32);
+        self.occludes_box(x0, y0, x1, y1, key)
+    }
+
     /// Lowers the coarse bounds of the tiles in `dirty` to the greatest depth their samples
     /// hold now, and empties it.
     fn refresh(&self, dirty: &mut Dirty) {
@@ -195,6 +212,43 @@ impl VisBuffer {
         let v = self.cells[i].load(Relaxed);
         (unordered((v >> 32) as u32), v as u32)
     }
+}
+
+/// `min` and `max` as plain compares (one instruction each, where `f32::min` handles NaN
+/// in several; a NaN corner gives a box that setup rejects anyway).
+#[inline(always)]
+fn min(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+#[inline(always)]
+fn max(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// Inclusive pixel bounds, clamped to the target, that hold every pixel with a sample (of any
+/// pattern) inside a triangle given by its float window positions: the pixels of its float
+/// bounding box widened by more than snapping moves a corner (1/512 pixel) plus the `f32`
+/// rounding of the widening (coordinates under 2^14). `None` where the clamp leaves none.
+#[inline(always)]
+fn float_box(pos: &[glam::Vec4; 3], width: u32, height: u32) -> Option<(i32, i32, i32, i32)> {
+    const MARGIN: f32 = 1.0 / 128.0;
+    let [a, b, c] = pos;
+    // Truncation is floor for the positive values that matter; negative ones clamp to 0
+    // (an extra tile only makes "hidden" harder to reach).
+    let x0 = ((min(min(a.x, b.x), c.x) - MARGIN) as i32).max(0);
+    let y0 = ((min(min(a.y, b.y), c.y) - MARGIN) as i32).max(0);
+    let x1 = ((max(max(a.x, b.x), c.x) + MARGIN) as i32).min(width as i32 - 1);
+    let y1 = ((max(max(a.y, b.y), c.y) + MARGIN) as i32).min(height as i32 - 1);
+    (x0 <= x1 && y0 <= y1).then_some((x0, y0, x1, y1))
 }
 
 /// The coarse tiles one thread wrote nearer samples to since it last refreshed their bounds.
@@ -302,7 +356,8 @@ pub fn raster(
     out
 }
 
-/// Classifies, clips and sets up every chunk's triangles in parallel, as [`raster`] does, but
+/// Classifies, clips, coarse-tests (against `vis` as it stands, the finished frame's for the
+/// profiler) and sets up every chunk's triangles in parallel, as [`raster`] does, but
 /// rasterizes nothing: what the profiler times to split `setup+raster`. Returns the counters
 /// (no fragments).
 pub fn setup_only(
@@ -376,6 +431,11 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
         Clipped::Culled => c.triangles_culled += 1,
         Clipped::Inside => {
             let pos = idx.map(|i| vb.pos[i]);
+            // (The profiler's setup-only pass tests too, against the finished frame's bounds.)
+            if !COUNT && vis.hides(&pos) {
+                c.triangles_hidden += 1;
+                return;
+            }
             if let Some(s) = set_up(pos, vis, c) {
                 if draw.cull.drops(s.front_facing()) {
                     c.triangles_backface += 1;
@@ -1002,8 +1062,47 @@ mod tests {
                 c.fragments < e.fragments / 2,
                 "{samples} samples: {c:?} {e:?}"
             );
-            assert_eq!(c.triangles_set_up, e.triangles_set_up);
+            // Most of the hidden ones were skipped before setup.
+            assert!(
+                c.triangles_set_up + 500 < e.triangles_set_up,
+                "{samples} samples: {c:?} {e:?}"
+            );
         }
+    }
+
+    #[test]
+    fn the_float_box_holds_the_setup_bounds() {
+        // The coarse test before setup looks at the float box's tiles: it must hold every
+        // pixel setup would rasterize, for any sample count, also for corners a hair from a
+        // pixel boundary (where snapping moves them across).
+        let mut rng = crate::geometry::rng::Rng::new(21);
+        let mut tris = random_window_triangles(&mut rng, 20_000, 64.0, 48.0);
+        for _ in 0..20_000 {
+            let p = |rng: &mut crate::geometry::rng::Rng| {
+                let x = (rng.next_u64() % 70) as f32 - 3.0 + rng.uniform(-1.0, 1.0) / 600.0;
+                let y = (rng.next_u64() % 54) as f32 - 3.0 + rng.uniform(-1.0, 1.0) / 600.0;
+                glam::Vec4::new(x, y, 0.5, 1.0)
+            };
+            tris.push([p(&mut rng), p(&mut rng), p(&mut rng)]);
+        }
+        let mut checked = 0;
+        for count in [1, 2, 4, 8, 16] {
+            let pattern = SamplePattern::standard(count);
+            for tri in &tris {
+                let Ok(s) = Setup::with_samples(*tri, 64, 48, &pattern) else {
+                    continue;
+                };
+                let (x0, y0, x1, y1) = float_box(tri, 64, 48).expect("setup found pixels");
+                assert!(
+                    x0 <= s.min_x && s.max_x <= x1 && y0 <= s.min_y && s.max_y <= y1,
+                    "{tri:?}: box {:?}, setup {:?}",
+                    (x0, y0, x1, y1),
+                    (s.min_x, s.min_y, s.max_x, s.max_y)
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 50_000, "{checked}");
     }
 
     #[test]

@@ -2,9 +2,11 @@
 
 use std::time::{Duration, Instant};
 
-/// Event counts of one frame. Sums over chunks and rows, so exact for any thread count
-/// (all but [`Counters::triangles_hidden`], [`Counters::fragments`] and
-/// [`Counters::depth_rejected`], which count what a depth test found when it ran).
+/// Event counts of one frame. Sums over chunks and rows, so exact for any thread count, all
+/// but the counts of what a coarse or fine depth test found when it ran:
+/// [`Counters::triangles_hidden`], [`Counters::fragments`], [`Counters::depth_rejected`],
+/// and the setup outcomes of the triangles the coarse test did not skip before setup
+/// ([`Counters::triangles_set_up`], `_no_sample`, `_degenerate`, `_backface`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Counters {
     pub vertices_shaded: u64,
@@ -19,7 +21,8 @@ pub struct Counters {
     pub triangles_set_up: u64,
     /// Work chunks the triangle stream was cut into.
     pub chunks: u64,
-    /// Set-up triangles the coarse depth buffer showed hidden, skipped before any sample was
+    /// Triangles the coarse depth buffer showed hidden, skipped before setup (by their
+    /// widened float bounds) or after it (by their exact bounds), before any sample was
     /// tested. Like [`Counters::depth_rejected`] this depends on the order chunks ran in.
     #[serde(default)]
     pub triangles_hidden: u64,
