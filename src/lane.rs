@@ -8,6 +8,11 @@
 //! compiled for AVX2 where the CPU has it, and the baseline build elsewhere. `F8Avx`
 //! performs exactly the operations `F8` performs, so both give bit-identical results.
 //!
+//! Kernels over long runs (the ocean's vertex rows) also run as `F16Avx512` (sixteen lanes
+//! in one AVX-512 register, `lane/avx512.rs`) through `simd_kernel_avx512!`, bit-identical
+//! again: a vertex stage 7 % faster on this project's machine (stage 1 was slower in 16
+//! lanes, its noise falling to per-lane lookups more often, and stays with AVX2).
+//!
 //! The one-lane and eight-lane implementations round differently only in `sin`/`cos` (libm for `f32`, Agner Fog's
 //! vector polynomials for `F8`, both within about 2 ulp), so a frame uses one of them
 //! throughout and stays deterministic.
@@ -19,14 +24,40 @@ use wide::f32x8;
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 #[cfg(target_arch = "x86_64")]
+mod avx512;
+#[cfg(target_arch = "x86_64")]
 pub(crate) use avx2::F8Avx;
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx512::F16Avx512;
 
 static BASELINE_ONLY: AtomicBool = AtomicBool::new(false);
+static NO_AVX512: AtomicBool = AtomicBool::new(false);
 
 /// Makes `simd_kernel!` functions run their baseline build even where AVX2 exists (for
-/// tests and comparisons: both builds give the same results).
+/// tests and comparisons: every build gives the same results).
 pub fn set_baseline_only(on: bool) {
     BASELINE_ONLY.store(on, Ordering::Relaxed);
+}
+
+/// Makes `simd_kernel_avx512!` functions run their AVX2 (or baseline) build even where
+/// AVX-512 exists (for tests and comparisons).
+pub fn set_no_avx512(on: bool) {
+    NO_AVX512.store(on, Ordering::Relaxed);
+}
+
+/// Whether `simd_kernel_avx512!` functions take their AVX-512 build: the CPU has AVX-512F
+/// (checked once) and neither [`set_baseline_only`] nor [`set_no_avx512`] is on. Always
+/// false off x86-64.
+pub fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static AVX512: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        !BASELINE_ONLY.load(Ordering::Relaxed)
+            && !NO_AVX512.load(Ordering::Relaxed)
+            && *AVX512.get_or_init(|| std::is_x86_feature_detected!("avx512f"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// Whether `simd_kernel!` functions take their AVX2 build: the CPU has AVX2 (checked
@@ -67,6 +98,41 @@ macro_rules! simd_kernel {
     };
 }
 pub(crate) use simd_kernel;
+
+/// [`simd_kernel!`] with one more build: `kernel::<F16Avx512>` (sixteen lanes) compiled for
+/// AVX-512F where [`has_avx512`], then AVX2, then the baseline. For kernels whose work comes
+/// in long runs (grid rows); the fragment shaders' batches of eight stay with
+/// [`simd_kernel!`].
+macro_rules! simd_kernel_avx512 {
+    ($(#[$m:meta])* $vis:vis fn $name:ident($($a:ident: $t:ty),* $(,)?) => $kernel:ident) => {
+        $(#[$m])*
+        $vis fn $name($($a: $t),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f")]
+                fn avx512($($a: $t),*) {
+                    $kernel::<$crate::lane::F16Avx512>($($a),*)
+                }
+                if $crate::lane::has_avx512() {
+                    // SAFETY: the CPU supports AVX-512F (run-time check in `has_avx512`).
+                    unsafe { avx512($($a),*) };
+                    return;
+                }
+                #[target_feature(enable = "avx2")]
+                fn avx2($($a: $t),*) {
+                    $kernel::<$crate::lane::F8Avx>($($a),*)
+                }
+                if $crate::lane::has_avx2() {
+                    // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
+                    unsafe { avx2($($a),*) };
+                    return;
+                }
+            }
+            $kernel::<$crate::lane::F8>($($a),*)
+        }
+    };
+}
+pub(crate) use simd_kernel_avx512;
 
 /// Eight `f32` lanes.
 pub type F8 = f32x8;
@@ -294,6 +360,18 @@ impl Lane for F8 {
     fn abs(self) -> Self {
         f32x8::abs(self)
     }
+}
+
+/// Lanes holding `f(lane)` (values gathered into lanes). A function, not a closure, so that
+/// it is compiled inside the SIMD kernel calling it (a closure the compiler keeps out of line
+/// is built for the baseline, with its lane operations as calls).
+#[inline(always)]
+pub fn gather<L: Lane>(f: impl Fn(usize) -> f32) -> L {
+    let mut a = L::Array::default();
+    for (k, v) in a.as_mut().iter_mut().enumerate() {
+        *v = f(k);
+    }
+    L::from_array(a)
 }
 
 /// A 2-vector of lanes.

@@ -2,7 +2,7 @@
 //! This is the only module that knows both the scene's contents and the pipeline.
 
 use crate::geometry::{lightning, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
-use crate::lane::Lane;
+use crate::lane::{gather, Lane};
 use crate::output::{heatmap, wireframe, HeatKind, WireLayer};
 use crate::pipeline::vertex::{RowOut, Viewport};
 use crate::pipeline::VertexBuffer;
@@ -512,7 +512,7 @@ fn ocean_vertex_stage(
     )
 }
 
-crate::lane::simd_kernel! {
+crate::lane::simd_kernel_avx512! {
     /// The ocean vertex shader over stored row `z` of the grid (`z` past the last row: the
     /// sentinel), eight vertices at a time, projected in lanes too where `out` has a viewport.
     fn vertex_row(
@@ -547,15 +547,8 @@ fn vertex_row_lanes<L: Lane>(
     for k0 in (0..n).step_by(L::LANES) {
         let count = L::LANES.min(n - k0);
         let k = |j: usize| (k0 + j).min(last);
-        let lanes = |f: &dyn Fn(usize) -> f32| {
-            let mut a = L::Array::default();
-            for (j, v) in a.as_mut().iter_mut().enumerate() {
-                *v = f(k(j));
-            }
-            L::from_array(a)
-        };
-        let xs = lanes(&|i| grid.coord(span.lo + i as u32));
-        let ys = lanes(&|i| grid.heights[base + i]);
+        let xs = gather::<L>(|j| grid.coord(span.lo + k(j) as u32));
+        let ys = gather::<L>(|j| grid.heights[base + k(j)]);
         let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.coord(z as u32));
         let (c, code) = match out.viewport {
             Some(vp) => {

@@ -1,10 +1,10 @@
-//! The kernels compiled for AVX2 and their baseline (SSE2) builds give the same frame, bit
-//! for bit (on a CPU without AVX2 both runs take the baseline build).
+//! The kernels compiled for AVX-512 and AVX2 and their baseline (SSE2) builds give the same
+//! frame, bit for bit (on a CPU without them the runs take the builds it has).
 
 use stormsea::{render, Preset, Scene, View};
 
 #[test]
-fn avx2_and_baseline_builds_render_identical_frames() {
+fn avx512_avx2_and_baseline_builds_render_identical_frames() {
     for preset in [Preset::Original, Preset::Storm] {
         let scene = Scene::preset_with_overrides(
             preset,
@@ -17,12 +17,21 @@ fn avx2_and_baseline_builds_render_identical_frames() {
         .unwrap();
         stormsea::lane::set_baseline_only(false);
         let auto = render(&scene, View::Shaded).unwrap();
+        // The vertex stage's AVX-512 build (where the CPU has it) against AVX2.
+        stormsea::lane::set_no_avx512(true);
+        assert!(!stormsea::lane::has_avx512());
+        let avx2 = render(&scene, View::Shaded).unwrap();
+        stormsea::lane::set_no_avx512(false);
         stormsea::lane::set_baseline_only(true);
-        assert!(!stormsea::lane::has_avx2());
+        assert!(!stormsea::lane::has_avx2() && !stormsea::lane::has_avx512());
         let base = render(&scene, View::Shaded).unwrap();
         stormsea::lane::set_baseline_only(false);
         assert!(
-            auto.image.data == base.image.data,
+            auto.image.data == avx2.image.data,
+            "{preset:?}: the AVX-512 build changed the image"
+        );
+        assert!(
+            avx2.image.data == base.image.data,
             "{preset:?}: the AVX2 build changed the image"
         );
     }

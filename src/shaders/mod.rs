@@ -8,6 +8,7 @@ pub mod lightning;
 pub mod ocean_fragment;
 pub mod ocean_vertex;
 
+pub(crate) use crate::lane::gather;
 use crate::lane::Lane;
 use glam::Vec3;
 
@@ -53,16 +54,6 @@ pub fn smoothstep<L: Lane>(e0: f32, e1: f32, x: L) -> L {
     }
     let t = clamp((x - c(e0)) / c(e1 - e0), 0.0, 1.0);
     t * t * (c(3.0) - c(2.0) * t)
-}
-
-/// Lanes holding `f(lane)` (the fragments' values gathered into lanes).
-#[inline(always)]
-pub(crate) fn gather<L: Lane>(f: impl Fn(usize) -> f32) -> L {
-    let mut a = L::Array::default();
-    for (k, v) in a.as_mut().iter_mut().enumerate() {
-        *v = f(k);
-    }
-    L::from_array(a)
 }
 
 /// GLSL `reflect(i, n) = i - 2 dot(n, i) n`.
