@@ -11,7 +11,7 @@ use std::path::Path;
 /// Encodes `image` as 8-bit RGB PNG into memory.
 pub fn encode_png(image: &Image) -> Result<Vec<u8>, Error> {
     let mut out = Vec::new();
-    PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive)
+    PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Paeth)
         .write_image(
             &image.data,
             image.width,

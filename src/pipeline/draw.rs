@@ -52,7 +52,8 @@ impl Indices for Vec<[u32; 3]> {
 /// Derivatives are GLSL's fine `dFdx`/`dFdy` over the 2x2 quad that holds the pixel,
 /// evaluated from the triangle's own interpolation at the quad's other sample (as a GPU's
 /// helper invocations would), never across triangles: `ddx = v(x0 + 1, y) - v(x0, y)` with
-/// `x0 = x & !1`, and likewise in y.
+/// `x0 = x & !1`, and likewise in y. Zero for shaders that read none
+/// ([`FragmentShader::uses_derivatives`]).
 pub struct Fragment<'a> {
     pub x: u32,
     pub y: u32,
@@ -73,6 +74,13 @@ pub trait FragmentShader: Sync {
     /// What the profiler calls this shader.
     fn name(&self) -> &'static str {
         "shader"
+    }
+
+    /// Whether the shader reads [`Fragment::ddx`] or [`Fragment::ddy`] (GLSL `dFdx`/`dFdy`).
+    /// A shader that does not is given zeros there, and shading skips interpolating the
+    /// quad's neighbouring pixels for it.
+    fn uses_derivatives(&self) -> bool {
+        true
     }
 
     /// RGB and alpha, for blended draws ([`Blend::Over`]); opaque by default.

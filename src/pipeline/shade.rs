@@ -24,6 +24,10 @@ struct Current {
     /// Varying count and the corners' varyings in setup order.
     n: usize,
     v: [f32x8; 3],
+    /// Whether the draw's shader reads derivatives ([`FragmentShader::uses_derivatives`]).
+    ///
+    /// [`FragmentShader::uses_derivatives`]: super::FragmentShader::uses_derivatives
+    derivatives: bool,
 }
 
 #[inline]
@@ -489,9 +493,15 @@ impl Shader {
                 setup: s,
                 n,
                 v,
+                derivatives: prims.draws[d].shader.uses_derivatives(),
             });
         }
-        let Current { setup: s, v, .. } = self.cached.as_ref().unwrap();
+        let Current {
+            setup: s,
+            v,
+            derivatives,
+            ..
+        } = self.cached.as_ref().unwrap();
         // Edge values at the centre, stepped exactly to the quad's other column and row.
         let edges = s.edges_from(x as i32, y as i32);
         let e = edges.map(|ed| ed.origin);
@@ -507,6 +517,13 @@ impl Shader {
         };
         // Where the plane does not reach the centre in front of the eye: keep NaN-free.
         let var = at(e).unwrap_or(f32x8::ZERO);
+        if !derivatives {
+            // The shader reads none: no neighbouring pixels to interpolate.
+            return Interpolated {
+                var: var.to_array(),
+                ..Default::default()
+            };
+        }
         // Fine derivatives over the 2x2 quad: the other column (row) of the pair, with the
         // sign of GLSL's value at the odd column (row) minus the even one.
         let other = |step: fn(&super::setup::Edge) -> i64, sign: i64, g: f32| {

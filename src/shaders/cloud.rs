@@ -196,4 +196,8 @@ impl FragmentShader for CloudFragmentUniforms {
     fn shade_many(&self, frags: &[Fragment], out: &mut [Vec3]) {
         cloud_fragment_many(self, frags, out);
     }
+
+    fn uses_derivatives(&self) -> bool {
+        false
+    }
 }

@@ -66,4 +66,8 @@ impl FragmentShader for BoltShader {
     fn shade(&self, _f: &Fragment) -> Vec3 {
         self.color
     }
+
+    fn uses_derivatives(&self) -> bool {
+        false
+    }
 }
