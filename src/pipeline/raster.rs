@@ -113,12 +113,18 @@ impl VisBuffer {
         }
         let v = ((ordered(z) as u64) << 32) | r as u64;
         let cell = &self.cells[i];
-        if v < cell.load(Relaxed) {
-            cell.fetch_min(v, Relaxed);
-            true
-        } else {
-            false
+        let mut old = cell.load(Relaxed);
+        if v >= old {
+            return false;
         }
+        // `fetch_min` from the value just read (it would load the cell again first).
+        while let Err(now) = cell.compare_exchange_weak(old, v, Relaxed, Relaxed) {
+            if v >= now {
+                break;
+            }
+            old = now;
+        }
+        true
     }
 
     /// The coarse tile that holds pixel `(x, y)`.

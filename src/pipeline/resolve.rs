@@ -18,10 +18,16 @@ pub fn to_unorm8(c: f32) -> u8 {
 }
 
 /// The box resolve of `n` samples whose 8-bit colours add up to `sum`: their mean, rounded
-/// to nearest (halves up).
+/// to nearest (halves up). The standard counts are powers of two, divided by a shift (a
+/// division by a count known only at run time was a `div` per channel and pixel).
 #[inline]
 pub fn resolve_box(sum: [u32; 3], n: u32) -> [u8; 3] {
-    sum.map(|v| ((v + n / 2) / n) as u8)
+    if n.is_power_of_two() {
+        let s = n.trailing_zeros();
+        sum.map(|v| ((v + n / 2) >> s) as u8)
+    } else {
+        sum.map(|v| ((v + n / 2) / n) as u8)
+    }
 }
 
 /// Resolves one row: its pixels' bytes from their samples' colours.
@@ -80,6 +86,17 @@ fn resolve_row<const N: usize>(row: &mut [u8], cells: &[[u8; 3]]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn box_resolve_is_the_rounded_mean_for_every_sum() {
+        // Shifts for the power-of-two counts, division for the rest: every possible sum.
+        for n in 1..=16u32 {
+            for v in 0..=255 * n {
+                let want = ((v as f64 / n as f64) + 0.5).floor() as u8;
+                assert_eq!(resolve_box([v, 0, v], n), [want, 0, want], "{v} / {n}");
+            }
+        }
+    }
 
     #[test]
     fn resolve_is_each_pixels_rounded_mean_at_every_count() {
