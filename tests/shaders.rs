@@ -393,6 +393,21 @@ fn report_cloud_shader_terms_at_hand_computed_points() {
     assert_eq!(t.rim, 1.0);
     assert_eq!(t.edge, 0.0);
     assert_eq!(cloud_report_fragment(&u, &t).w, 0.0);
+
+    // Between them, the normal 60 degrees off the view: facing 1/2, rim (1/2)^3, edge
+    // smoothstep(0, 0.7, 0.5) = (5/7)^2 (3 - 10/7).
+    let v = CloudVaryings {
+        view_pos: Vec3::new(0.0, 0.0, -10.0),
+        view_normal: Vec3::new(0.75f32.sqrt(), 0.0, 0.5),
+    };
+    let t = cloud_report_terms(&u, &v, Vec3::X, -Vec3::Y);
+    assert!((t.rim - 0.125).abs() < 1e-6, "{}", t.rim);
+    let edge = (5.0f32 / 7.0).powi(2) * (3.0 - 10.0 / 7.0);
+    assert!((t.edge - edge).abs() < 1e-6, "{}", t.edge);
+    let c = cloud_report_fragment(&u, &t);
+    assert!((c.w - 0.98 * edge).abs() < 1e-6);
+    let rgb = u.storm * (1.0 + 0.08 * t.directional) + u.storm * (0.1 * 0.125);
+    assert!((c.truncate() - rgb).abs().max_element() < 1e-6, "{c:?}");
 }
 
 #[test]

@@ -19,8 +19,8 @@
 
 use super::cloud::CloudVaryings;
 use super::lightning::Flash;
-use super::{mix3, smoothstep, TermsOff};
-use crate::lane::Lane;
+use super::{gather, smoothstep, TermsOff};
+use crate::lane::{Lane, V3};
 use crate::noise::of_noise3_lanes;
 use crate::pipeline::draw::BATCH;
 use crate::pipeline::{Fragment, FragmentShader};
@@ -168,8 +168,8 @@ pub fn cloud_report_terms(
     terms_with(u, v, ddx_pos, ddy_pos, world, turb)
 }
 
-/// The terms given the world position and the turbulence there (0.5 with the term off).
-#[inline]
+/// The terms given the world position and the turbulence there (0.5 with the term off): the
+/// lanes' formula on one lane, and the flash's glow.
 fn terms_with(
     u: &CloudReportUniforms,
     v: &CloudVaryings,
@@ -178,52 +178,166 @@ fn terms_with(
     world: Vec3,
     turb: f32,
 ) -> CloudReportTerms {
-    let off = u.off;
-    let density = smoothstep(u.density[0], u.density[1], turb);
-    let to_eye = (-v.view_pos).normalize_or_zero();
-    let directional = if off.on(DIRECTIONAL) {
-        // GLSL's dFdy runs up the window; ours runs down the rows: cross(dFdx, -ddy).
-        let mut n = ddx_pos.cross(-ddy_pos).normalize_or_zero();
-        if n.dot(to_eye) < 0.0 {
-            n = -n;
-        }
-        n.dot(u.light_dir).max(0.0)
-    } else {
-        0.0
-    };
-    let ni = v.view_normal.normalize_or_zero();
-    let facing = ni.dot(to_eye).max(0.0);
+    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
+    let t = terms_lanes(
+        u,
+        v3(v.view_pos),
+        v3(v.view_normal),
+        v3(ddx_pos),
+        v3(ddy_pos),
+        turb,
+    );
     CloudReportTerms {
         turbulence: turb,
+        density: t.density,
+        directional: t.directional,
+        rim: t.rim,
+        edge: t.edge,
+        glow: glow(u, world),
+    }
+}
+
+/// The flash's glow at world point `p` (0 without a flash or with the term off).
+#[inline]
+fn glow(u: &CloudReportUniforms, p: Vec3) -> Vec3 {
+    match (u.flash, u.off.on(GLOW)) {
+        (Some(f), true) => f.cloud_glow(p),
+        _ => Vec3::ZERO,
+    }
+}
+
+/// [`CloudReportTerms`] but the turbulence and the glow, in lanes.
+struct TermLanes<L> {
+    density: L,
+    directional: L,
+    rim: L,
+    edge: L,
+}
+
+/// The terms in any lanes: the one copy of the formula (one lane for [`cloud_report_terms`],
+/// eight for a batch).
+#[inline(always)]
+fn terms_lanes<L: Lane>(
+    u: &CloudReportUniforms,
+    view_pos: V3<L>,
+    view_normal: V3<L>,
+    ddx_pos: V3<L>,
+    ddy_pos: V3<L>,
+    turb: L,
+) -> TermLanes<L> {
+    let (c, off) = (L::splat, u.off);
+    let density = smoothstep(u.density[0], u.density[1], turb);
+    let to_eye = (-view_pos).normalize_or_zero();
+    let directional = if off.on(DIRECTIONAL) {
+        // GLSL's dFdy runs up the window; ours runs down the rows: cross(dFdx, -ddy).
+        let n = ddx_pos.cross(-ddy_pos).normalize_or_zero();
+        // Turned to face the eye.
+        let d = n.dot(to_eye);
+        let flip = |x: L| c(0.0).gt_select(d, -x, x);
+        let n = V3::new(flip(n.x), flip(n.y), flip(n.z));
+        n.dot(V3::splat(u.light_dir)).max(c(0.0))
+    } else {
+        c(0.0)
+    };
+    let ni = view_normal.normalize_or_zero();
+    let facing = ni.dot(to_eye).max(c(0.0));
+    let away = c(1.0) - facing;
+    TermLanes {
         density,
         directional,
+        // `powi(3)`: (x x) x.
         rim: if off.on(RIM) {
-            (1.0 - facing).powi(3)
+            away * away * away
         } else {
-            0.0
+            c(0.0)
         },
         edge: if off.on(EDGE) {
             smoothstep(0.0, u.edge, facing)
         } else {
-            1.0
-        },
-        glow: match (u.flash, off.on(GLOW)) {
-            (Some(f), true) => f.cloud_glow(world),
-            _ => Vec3::ZERO,
+            c(1.0)
         },
     }
 }
 
-/// cloud.frag `main`: colour and alpha.
-pub fn cloud_report_fragment(u: &CloudReportUniforms, t: &CloudReportTerms) -> Vec4 {
-    let base = mix3(u.core, u.storm, t.density);
-    let mut rgb = base * (1.0 + u.directional * t.directional) + u.storm * (u.rim * t.rim);
+/// cloud.frag `main` in any lanes: colour and alpha.
+#[inline(always)]
+fn fragment_lanes<L: Lane>(u: &CloudReportUniforms, t: &TermLanes<L>, glow: V3<L>) -> (V3<L>, L) {
+    let c = L::splat;
+    let base = V3::splat(u.core).mix(V3::splat(u.storm), t.density);
+    let mut rgb = base.scale(c(1.0) + c(u.directional) * t.directional)
+        + V3::splat(u.storm).scale(c(u.rim) * t.rim);
     if u.flash.is_some() {
         // Lit from inside: thin parts glow more than the dense core.
-        rgb += t.glow * (1.0 - 0.5 * t.density);
+        rgb = rgb + glow.scale(c(1.0) - c(0.5) * t.density);
     }
-    let a = (u.alpha[0] + (u.alpha[1] - u.alpha[0]) * t.density) * t.edge;
-    rgb.extend(a)
+    let a = (c(u.alpha[0]) + c(u.alpha[1] - u.alpha[0]) * t.density) * t.edge;
+    (rgb, a)
+}
+
+/// cloud.frag `main`: colour and alpha.
+pub fn cloud_report_fragment(u: &CloudReportUniforms, t: &CloudReportTerms) -> Vec4 {
+    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
+    let lanes = TermLanes {
+        density: t.density,
+        directional: t.directional,
+        rim: t.rim,
+        edge: t.edge,
+    };
+    let (rgb, a) = fragment_lanes(u, &lanes, v3(t.glow));
+    rgb.lane(0).extend(a)
+}
+
+/// The shader for fragments in lanes of `L::LANES` (the last group padded with its first
+/// fragment), given each one's world position and turbulence.
+#[inline(always)]
+fn report_many_lanes<L: Lane>(
+    u: &CloudReportUniforms,
+    frags: &[Fragment],
+    world: &[Vec3; BATCH],
+    turb: &[f32; BATCH],
+    out: &mut [Vec4],
+) {
+    for (g, (fs, os)) in frags
+        .chunks(L::LANES)
+        .zip(out.chunks_mut(L::LANES))
+        .enumerate()
+    {
+        let at = |k: usize| fs.get(k).unwrap_or(&fs[0]);
+        let var = |i: usize| gather::<L>(|k| at(k).var[i]);
+        let ddx = |i: usize| gather::<L>(|k| at(k).ddx[i]);
+        let ddy = |i: usize| gather::<L>(|k| at(k).ddy[i]);
+        let k0 = g * L::LANES;
+        let tb = gather::<L>(|k| turb[(k0 + k).min(k0 + fs.len() - 1)]);
+        let t = terms_lanes(
+            u,
+            V3::new(var(0), var(1), var(2)),
+            V3::new(var(3), var(4), var(5)),
+            V3::new(ddx(0), ddx(1), ddx(2)),
+            V3::new(ddy(0), ddy(1), ddy(2)),
+            tb,
+        );
+        let glow = if u.flash.is_some() {
+            V3::from_fn(|k| glow(u, world[(k0 + k).min(k0 + fs.len() - 1)]))
+        } else {
+            V3::splat(Vec3::ZERO)
+        };
+        let (rgb, a) = fragment_lanes(u, &t, glow);
+        let a = a.to_array();
+        for (k, o) in os.iter_mut().enumerate() {
+            *o = rgb.lane(k).extend(a.as_ref()[k]);
+        }
+    }
+}
+
+crate::lane::simd_kernel! {
+    /// The shader for up to [`BATCH`] fragments, eight lanes at once.
+    fn report_many(
+        u: &CloudReportUniforms,
+        frags: &[Fragment],
+        world: &[Vec3; BATCH],
+        turb: &[f32; BATCH],
+        out: &mut [Vec4]
+    ) => report_many_lanes
 }
 
 impl FragmentShader for CloudReportUniforms {
@@ -257,10 +371,7 @@ impl FragmentShader for CloudReportUniforms {
             let p = world.map(|w| w * self.noise_scale);
             turbulence8(&p, self.octaves, &mut turb);
         }
-        for (k, (f, o)) in frags.iter().zip(out).enumerate() {
-            let t = terms_with(self, &vs[k], d3(f.ddx), d3(f.ddy), world[k], turb[k]);
-            *o = cloud_report_fragment(self, &t);
-        }
+        report_many(self, frags, &world, &turb, out);
     }
 }
 
