@@ -485,4 +485,9 @@ impl FragmentShader for OceanFragmentUniforms {
     fn shade_many(&self, frags: &[Fragment], out: &mut [Vec3]) {
         ocean_fragment_many(self, frags, out);
     }
+
+    /// Only the shipped steepness foam reads `dFdx`/`dFdy` (of the wave height).
+    fn uses_derivatives(&self) -> bool {
+        self.foam_model == FoamModel::Shipped && self.off.on(STEEPNESS_FOAM)
+    }
 }
