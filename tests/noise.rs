@@ -271,3 +271,47 @@ fn lattice_rows_match_the_table() {
         }
     }
 }
+
+#[test]
+fn fbm_over_a_run_equals_fbm_point_by_point() {
+    // Runs as neighbouring fragments give them: small steps (cells shared by consecutive
+    // points at the coarse octaves), large jumps, negative coordinates, repeats and the
+    // fragment hash's large arguments; every value bit for bit as `fbm` of that point.
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let (mut shared, mut total) = (0, 0);
+    for mode in [HashMode::Sin, HashMode::Integer] {
+        for run in 0..2000 {
+            let len = 1 + run % 16;
+            let mut p = Vec2::new(next() * 3000.0, next() * 3000.0);
+            let step = [0.01, 0.2, 3.0][run % 3];
+            let points: Vec<Vec2> = (0..len)
+                .map(|_| {
+                    if next() > 0.8 {
+                        p = Vec2::new(next() * 3000.0, next() * 3000.0);
+                    } else {
+                        p += Vec2::new(next(), next()) * step;
+                    }
+                    p
+                })
+                .collect();
+            let mut out = vec![f32::NAN; len];
+            fbm_run(mode, FRAGMENT_HASH, &points, &mut out);
+            for (k, (&q, &v)) in points.iter().zip(&out).enumerate() {
+                let want = fbm(mode, FRAGMENT_HASH, q);
+                assert_eq!(v.to_bits(), want.to_bits(), "{mode:?} point {k} {q}");
+                if k > 0 && points[k - 1].floor() == q.floor() {
+                    shared += 1;
+                }
+                total += 1;
+            }
+        }
+    }
+    // The runs did exercise the shared path.
+    assert!(shared > total / 10, "{shared} of {total}");
+}

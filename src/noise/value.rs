@@ -127,6 +127,36 @@ pub fn fbm(mode: HashMode, key: HashKey, mut p: Vec2) -> f32 {
     sum
 }
 
+/// [`fbm`] at each point of a run (neighbouring pixels, in order), into `out`: bit-identical
+/// to calling it per point, but an octave whose lattice cell is the previous point's reuses
+/// that cell's four corner hashes (with the `sin` hash each is a `sin` of a large argument,
+/// most of the cost, and neighbouring pixels mostly share the coarse octaves' cells).
+pub fn fbm_run(mode: HashMode, key: HashKey, points: &[Vec2], out: &mut [f32]) {
+    let mut last: [Option<(i32, i32, [f32; 4])>; 4] = [None; 4];
+    for (&p0, o) in points.iter().zip(out.iter_mut()) {
+        let (mut p, mut sum, mut amp) = (p0, 0.0, 0.5);
+        for cell in &mut last {
+            let i = floor2(p);
+            let f = p - i;
+            let (ix, iy) = (i.x as i32, i.y as i32);
+            let corners = match *cell {
+                Some((jx, jy, c)) if (jx, jy) == (ix, iy) => c,
+                _ => {
+                    let h = |x, y| corner_hash(mode, key, x, y);
+                    let c = [h(ix, iy), h(ix + 1, iy), h(ix, iy + 1), h(ix + 1, iy + 1)];
+                    *cell = Some((ix, iy, c));
+                    c
+                }
+            };
+            let [a, b, c, d] = corners;
+            sum += amp * blend(a, b, c, d, f);
+            p *= 2.0;
+            amp *= 0.5;
+        }
+        *o = sum;
+    }
+}
+
 /// The corner hash tabulated over a rectangle of lattice points.
 ///
 /// Points outside the rectangle fall back to the direct hash, so a lookup is always right;

@@ -7,7 +7,7 @@
 
 use super::{clamp, gather, mix, smoothstep, TermsOff};
 use crate::lane::{pow, Lane, V2, V3};
-use crate::noise::{fbm, HashMode, FRAGMENT_HASH};
+use crate::noise::{fbm_run, HashMode, FRAGMENT_HASH};
 use crate::pipeline::{Fragment, FragmentShader};
 use crate::scene::{FoamModel, Scene, ShadingModel};
 use glam::{Mat3, Mat4, Vec2, Vec3};
@@ -207,16 +207,26 @@ pub struct TermLanes<L> {
     pub fog: L,
 }
 
-/// `f(x, y)` in the lanes where `on`, 0 elsewhere: the noise the shader only needs on some
-/// fragments, one lane at a time.
+/// ocean.frag's `fbm(x, y)` in the lanes where `on`, 0 elsewhere: the noise the shader only
+/// needs on some fragments, the lanes that need it as one run ([`fbm_run`]: neighbouring
+/// fragments share the coarse octaves' corner hashes).
 #[inline(always)]
-fn lanes_where<L: Lane>(on: L, x: L, y: L, f: impl Fn(Vec2) -> f32) -> L {
+fn fbm_where<L: Lane>(on: L, x: L, y: L, hash: HashMode) -> L {
     let (on, x, y) = (on.to_array(), x.to_array(), y.to_array());
-    let mut out = L::Array::default();
+    let mut points = [Vec2::ZERO; 16];
+    let mut lane = [0usize; 16];
+    let mut m = 0;
     for k in 0..L::LANES {
         if on.as_ref()[k] != 0.0 {
-            out.as_mut()[k] = f(Vec2::new(x.as_ref()[k], y.as_ref()[k]));
+            (points[m], lane[m]) = (Vec2::new(x.as_ref()[k], y.as_ref()[k]), k);
+            m += 1;
         }
+    }
+    let mut noise = [0.0; 16];
+    fbm_run(hash, FRAGMENT_HASH, &points[..m], &mut noise[..m]);
+    let mut out = L::Array::default();
+    for (&k, &v) in lane[..m].iter().zip(&noise) {
+        out.as_mut()[k] = v;
     }
     L::from_array(out)
 }
@@ -304,7 +314,7 @@ pub fn ocean_terms_lanes<L: Lane>(
             pos.x * c(u.noise_scale) + drift,
             pos.z * c(u.noise_scale) + drift,
         );
-        let noise = lanes_where(above, px, pz, |p| fbm(u.hash, FRAGMENT_HASH, p));
+        let noise = fbm_where(above, px, pz, u.hash);
         crest_foam = v.wave_height.gt_select(
             c(u.crest_height),
             (v.wave_height - c(u.crest_height)) / c(u.crest_range) * noise * c(u.crest_strength),
@@ -396,7 +406,7 @@ pub fn streak_foam_lanes<L: Lane>(
         along * c(s.scale[0]) - c(s.speed * time),
         across * c(s.scale[1]),
     );
-    let noise = lanes_where(gate, qx, qy, |q| fbm(hash, FRAGMENT_HASH, q));
+    let noise = fbm_where(gate, qx, qy, hash);
     let streak = smoothstep(s.noise[0], s.noise[1], noise);
     let f = c(s.strength) * slope * crest * streak;
     gate.gt_select(c(0.0), f, c(0.0))
