@@ -8,6 +8,17 @@ use stormsea::pipeline::{
 };
 use stormsea::Image;
 
+/// A seeded xorshift stream of floats in `[-1, 1)` (24 bits each), for random test inputs.
+pub fn uniform(seed: u64) -> impl FnMut() -> f32 {
+    let mut rng = seed;
+    move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    }
+}
+
 pub struct VaryingColor;
 
 impl FragmentShader for VaryingColor {

@@ -66,13 +66,7 @@ fn shaders_that_say_they_read_no_derivatives_ignore_them() {
     // height's derivatives, varying 6, up to steep), shaded with their derivatives and with
     // zeros: a shader that says it reads none gives the same bits either way; one that says
     // it reads them gives a different colour for some fragment.
-    let mut rng = 0x2545_f491_4f6c_dd1du64;
-    let mut next = move || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut next = common_pipeline::uniform(0x2545_f491_4f6c_dd1d);
     let view = Mat4::look_at_rh(Vec3::new(0.0, 40.0, 200.0), Vec3::ZERO, Vec3::Y);
     let mut shaders: Vec<(&str, Box<dyn FragmentShader>)> = Vec::new();
     let storm_shipped =

@@ -4,6 +4,8 @@
 // The reference tables keep the digits the generator printed.
 #![allow(clippy::excessive_precision, clippy::approx_constant)]
 
+mod common_pipeline;
+
 use glam::Vec2;
 use stormsea::noise::*;
 
@@ -277,13 +279,7 @@ fn fbm_over_a_run_equals_fbm_point_by_point() {
     // Runs as neighbouring fragments give them: small steps (cells shared by consecutive
     // points at the coarse octaves), large jumps, negative coordinates, repeats and the
     // fragment hash's large arguments; every value bit for bit as `fbm` of that point.
-    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = move || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut next = common_pipeline::uniform(0x9e37_79b9_7f4a_7c15);
     let (mut shared, mut total) = (0, 0);
     for mode in [HashMode::Sin, HashMode::Integer] {
         for run in 0..2000 {

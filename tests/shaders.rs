@@ -1,5 +1,7 @@
 //! Shader terms at hand-computed points (values worked out on paper from SCENE.md's formulas).
 
+mod common_pipeline;
+
 use glam::{Mat4, Vec2, Vec3};
 use stormsea::scene::{LightSpace, ShadingModel};
 use stormsea::shaders::background::{background, BackgroundUniforms};
@@ -421,13 +423,7 @@ fn report_cloud_shader_in_batches_equals_one_fragment_at_a_time() {
     let view = Mat4::look_at_rh(Vec3::new(0.0, 40.0, 200.0), Vec3::ZERO, Vec3::Y);
     let mut u = CloudReportUniforms::new(&scene, view);
     assert!(u.flash.is_some());
-    let mut rng = 0x2545_f491_4f6c_dd1du64;
-    let mut next = move || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut next = common_pipeline::uniform(0x2545_f491_4f6c_dd1d);
     let mut checked = 0;
     for baseline in [false, true] {
         stormsea::lane::set_baseline_only(baseline);
@@ -522,13 +518,7 @@ fn ocean_and_cloud_shaders_in_lanes_equal_one_fragment_at_a_time() {
     // normal near the half vector, so the specular lobe is lit), in batches of 1 to 8 on the
     // AVX2 and the baseline lane builds: every bit as shading one fragment at a time.
     let view = Mat4::look_at_rh(Vec3::new(0.0, 40.0, 200.0), Vec3::ZERO, Vec3::Y);
-    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = move || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut next = common_pipeline::uniform(0x9e37_79b9_7f4a_7c15);
     let mut shaders: Vec<(Box<dyn FragmentShader>, Vec3)> = Vec::new();
     for preset in [Preset::Original, Preset::Storm] {
         let mut scene = preset.scene();
