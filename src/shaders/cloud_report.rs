@@ -302,12 +302,14 @@ fn report_many_lanes<L: Lane>(
         .zip(out.chunks_mut(L::LANES))
         .enumerate()
     {
-        let at = |k: usize| fs.get(k).unwrap_or(&fs[0]);
+        // Lane k's fragment (the group's first where there is none).
+        let k0 = g * L::LANES;
+        let pick = |k: usize| if k < fs.len() { k } else { 0 };
+        let at = |k: usize| &fs[pick(k)];
         let var = |i: usize| gather::<L>(|k| at(k).var[i]);
         let ddx = |i: usize| gather::<L>(|k| at(k).ddx[i]);
         let ddy = |i: usize| gather::<L>(|k| at(k).ddy[i]);
-        let k0 = g * L::LANES;
-        let tb = gather::<L>(|k| turb[(k0 + k).min(k0 + fs.len() - 1)]);
+        let tb = gather::<L>(|k| turb[k0 + pick(k)]);
         let t = terms_lanes(
             u,
             V3::new(var(0), var(1), var(2)),
@@ -317,7 +319,7 @@ fn report_many_lanes<L: Lane>(
             tb,
         );
         let glow = if u.flash.is_some() {
-            V3::from_fn(|k| glow(u, world[(k0 + k).min(k0 + fs.len() - 1)]))
+            V3::from_fn(|k| glow(u, world[k0 + pick(k)]))
         } else {
             V3::splat(Vec3::ZERO)
         };

@@ -213,6 +213,7 @@ pub struct TermLanes<L> {
 #[inline(always)]
 fn fbm_where<L: Lane>(on: L, x: L, y: L, hash: HashMode) -> L {
     let (on, x, y) = (on.to_array(), x.to_array(), y.to_array());
+    // (16: the widest lanes.)
     let mut points = [Vec2::ZERO; 16];
     let mut lane = [0usize; 16];
     let mut m = 0;
