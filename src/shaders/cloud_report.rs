@@ -178,13 +178,12 @@ fn terms_with(
     world: Vec3,
     turb: f32,
 ) -> CloudReportTerms {
-    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
     let t = terms_lanes(
         u,
-        v3(v.view_pos),
-        v3(v.view_normal),
-        v3(ddx_pos),
-        v3(ddy_pos),
+        V3::splat(v.view_pos),
+        V3::splat(v.view_normal),
+        V3::splat(ddx_pos),
+        V3::splat(ddy_pos),
         turb,
     );
     CloudReportTerms {
@@ -276,14 +275,13 @@ fn fragment_lanes<L: Lane>(u: &CloudReportUniforms, t: &TermLanes<L>, glow: V3<L
 
 /// cloud.frag `main`: colour and alpha.
 pub fn cloud_report_fragment(u: &CloudReportUniforms, t: &CloudReportTerms) -> Vec4 {
-    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
     let lanes = TermLanes {
         density: t.density,
         directional: t.directional,
         rim: t.rim,
         edge: t.edge,
     };
-    let (rgb, a) = fragment_lanes(u, &lanes, v3(t.glow));
+    let (rgb, a) = fragment_lanes(u, &lanes, V3::splat(t.glow));
     rgb.lane(0).extend(a)
 }
 
@@ -357,17 +355,13 @@ impl FragmentShader for CloudReportUniforms {
         cloud_report_fragment(self, &t)
     }
 
-    /// The turbulence of all fragments in lanes, the rest fragment by fragment.
+    /// The turbulence of all fragments in lanes, then the rest of the shader in lanes.
     fn shade_rgba_many(&self, frags: &[Fragment], out: &mut [Vec4]) {
         let mut world = [Vec3::ZERO; BATCH];
         let mut turb = [0.5; BATCH];
-        let vs: [CloudVaryings; BATCH] = std::array::from_fn(|k| {
-            frags
-                .get(k)
-                .map_or_else(CloudVaryings::default, |f| CloudVaryings::read(f.var))
-        });
-        for (w, v) in world.iter_mut().zip(&vs).take(frags.len()) {
-            *w = self.inv_view.transform_point3(v.view_pos);
+        for (w, f) in world.iter_mut().zip(frags) {
+            // The view position is the first three varyings.
+            *w = self.inv_view.transform_point3(d3(f.var));
         }
         if self.off.on(TURBULENCE) {
             let p = world.map(|w| w * self.noise_scale);
