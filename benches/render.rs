@@ -10,6 +10,10 @@ use stormsea::render::{Geometry, Shading};
 use stormsea::shaders::background::background;
 use stormsea::{render, Preset, Scene, View};
 
+// As the binary: huge pages for the big buffers where Linux offers them.
+#[global_allocator]
+static ALLOC: stormsea::alloc::HugePages = stormsea::alloc::HugePages;
+
 fn scene(preset: Preset, n: u32, w: u32, h: u32) -> Scene {
     Scene::preset_with_overrides(
         preset,

@@ -23,6 +23,7 @@
 //! stormsea::output::write_png("storm.png".as_ref(), &frame.image).unwrap();
 //! ```
 
+pub mod alloc;
 pub mod compare;
 pub mod error;
 pub mod geometry;

@@ -8,6 +8,10 @@ use stormsea::output::HeatKind;
 use stormsea::profile::Report;
 use stormsea::{Error, Preset, Scene, View};
 
+// Huge pages for the frame's big buffers where Linux offers them (see the module).
+#[global_allocator]
+static ALLOC: stormsea::alloc::HugePages = stormsea::alloc::HugePages;
+
 #[derive(Parser)]
 #[command(name = "stormsea", version, about = "Render a stormy sea on the CPU")]
 struct Cli {

@@ -1,0 +1,115 @@
+//! The huge-page allocator: blocks above and below its threshold, zeroing, alignment, every
+//! kind of resize (keeping contents), and a frame rendered with it installed as the binary
+//! installs it.
+
+use std::alloc::{GlobalAlloc, Layout};
+use stormsea::alloc::{HugePages, THRESHOLD};
+
+#[global_allocator]
+static ALLOC: HugePages = HugePages;
+
+/// Fills `len` bytes at `p` with a pattern of `seed`.
+fn fill(p: *mut u8, len: usize, seed: u8) {
+    // SAFETY: the callers pass live blocks of at least `len` bytes.
+    let s = unsafe { std::slice::from_raw_parts_mut(p, len) };
+    for (i, b) in s.iter_mut().enumerate() {
+        *b = (i as u8).wrapping_mul(31).wrapping_add(seed);
+    }
+}
+
+/// Whether the first `len` bytes at `p` hold [`fill`]'s pattern of `seed`.
+fn holds(p: *const u8, len: usize, seed: u8) -> bool {
+    // SAFETY: the callers pass live blocks of at least `len` bytes.
+    let s = unsafe { std::slice::from_raw_parts(p, len) };
+    s.iter()
+        .enumerate()
+        .all(|(i, &b)| b == (i as u8).wrapping_mul(31).wrapping_add(seed))
+}
+
+#[test]
+fn blocks_are_aligned_zeroed_where_asked_and_writable() {
+    let a = HugePages;
+    for size in [
+        1,
+        4096,
+        THRESHOLD - 1,
+        THRESHOLD,
+        THRESHOLD + 1,
+        3 * THRESHOLD + 12345,
+    ] {
+        for align in [1, 8, 64, 4096, 1 << 21, 1 << 22] {
+            let l = Layout::from_size_align(size, align).unwrap();
+            // SAFETY: non-zero size; the block is freed with its layout below.
+            let z = unsafe { a.alloc_zeroed(l) };
+            assert!(!z.is_null(), "{size} bytes aligned {align}");
+            assert_eq!(z as usize % align, 0, "{size} bytes aligned {align}");
+            // SAFETY: `z` holds `size` bytes.
+            let zs = unsafe { std::slice::from_raw_parts(z, size) };
+            assert!(zs.iter().all(|&b| b == 0), "{size} bytes aligned {align}");
+            fill(z, size, 7);
+            assert!(holds(z, size, 7));
+            // SAFETY: non-zero size.
+            let p = unsafe { a.alloc(l) };
+            assert_eq!(p as usize % align, 0);
+            fill(p, size, 9);
+            assert!(holds(z, size, 7) && holds(p, size, 9), "blocks overlap");
+            // SAFETY: both came from `a` with layout `l`.
+            unsafe {
+                a.dealloc(z, l);
+                a.dealloc(p, l);
+            }
+        }
+    }
+}
+
+#[test]
+fn resizing_keeps_contents_across_and_above_the_threshold() {
+    let a = HugePages;
+    // Small to large, large to larger (remapped), within one page, large to small.
+    let steps = [
+        1000,
+        THRESHOLD + 10,
+        THRESHOLD + 20,
+        5 * THRESHOLD,
+        THRESHOLD + 5,
+        100,
+    ];
+    for align in [8, 4096, 1 << 16] {
+        let mut l = Layout::from_size_align(steps[0], align).unwrap();
+        // SAFETY: non-zero size.
+        let mut p = unsafe { a.alloc(l) };
+        fill(p, l.size(), 3);
+        for &size in &steps[1..] {
+            let kept = l.size().min(size);
+            // SAFETY: `p` is live with layout `l`; `size` is non-zero and with `align` a
+            // valid layout.
+            p = unsafe { a.realloc(p, l, size) };
+            assert!(!p.is_null());
+            assert_eq!(p as usize % align, 0, "{size} bytes aligned {align}");
+            assert!(holds(p, kept, 3), "{} -> {size} bytes lost data", l.size());
+            l = Layout::from_size_align(size, align).unwrap();
+            fill(p, size, 3);
+        }
+        // SAFETY: `p` is live with layout `l`.
+        unsafe { a.dealloc(p, l) };
+    }
+}
+
+#[test]
+fn vectors_and_a_frame_work_with_it_installed() {
+    // `vec![0; n]` takes the zeroed path, growth by push the resize path.
+    let z = vec![0u64; THRESHOLD];
+    assert!(z.iter().all(|&v| v == 0));
+    let mut v = Vec::new();
+    for i in 0..(THRESHOLD as u32) {
+        v.push(i);
+    }
+    assert!(v.iter().enumerate().all(|(i, &x)| x == i as u32));
+    drop((z, v));
+    let sets = ["frame.width=320", "frame.height=180", "ocean.n=256"].map(String::from);
+    let scene = stormsea::Scene::preset_with_overrides(stormsea::Preset::Original, &sets).unwrap();
+    let a = stormsea::render(&scene, stormsea::View::Shaded).unwrap();
+    let b = stormsea::render(&scene, stormsea::View::Shaded).unwrap();
+    assert_eq!(a.image.data, b.image.data);
+    assert!(a.image.data.iter().any(|&b| b != 0));
+}
