@@ -246,8 +246,10 @@ const SHADED: u32 = u32::MAX;
 #[derive(Default)]
 struct Scratch {
     jobs: Vec<Job>,
-    /// Per job: its colour, and the area of its primitive (for the probe's map).
+    /// Per job: its colour, the colour in 8 bits (converted once, for all the samples that
+    /// take it), and the area of its primitive (for the probe's map).
     color: Vec<Vec4>,
+    color8: Vec<[u8; 3]>,
     area: Vec<f32>,
     /// Per sample of the span (`k * samples + j`): a job, [`BACKGROUND`] or [`BLACK`].
     slot: Vec<u16>,
@@ -283,6 +285,7 @@ fn shade_span(
     let Scratch {
         jobs,
         color,
+        color8,
         area,
         slot,
         batch,
@@ -342,6 +345,8 @@ fn shade_span(
             next += 1;
         }
     }
+    color8.clear();
+    color8.extend(color.iter().map(|c| unorm(c.truncate())));
     // Each sample takes its colour.
     let (mut covered, mut bg) = (0, 0);
     for (k, (x, dst)) in (x0..).zip(out.chunks_exact_mut(per)).enumerate() {
@@ -371,7 +376,7 @@ fn shade_span(
                         class[k] |= classify_output(color[i]);
                     }
                     any = true;
-                    unorm(color[i].truncate())
+                    color8[i]
                 }
             };
         }
