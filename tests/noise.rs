@@ -226,8 +226,9 @@ fn lattice_columns_match_the_table() {
 
 #[test]
 fn lattice_row_lanes_match_the_table() {
-    // Eight lanes of x: close together (within three cells: the splat-and-select path) and
-    // spread out (per-lane loads), near and beyond the table's edges.
+    // Eight lanes of x: in one cell (spacing 0 and mostly 0.03: the two-column splat), close
+    // together (within three cells: the splat-and-select path) and spread out (per-lane
+    // loads), near and beyond the table's edges.
     for mode in [HashMode::Sin, HashMode::Integer] {
         let table = Lattice::covering(mode, VERTEX_HASH, Vec2::splat(-3.0), Vec2::splat(6.0));
         let mut row = LatticeRow::default();

@@ -321,8 +321,15 @@ impl LatticeRow {
         // Neighbouring vertices of a row fall in at most three lattice cells: then four
         // tabulated columns, splatted and selected lane by lane, replace the per-lane loads.
         let lo = f.as_ref()[0];
+        let i = (lo as i32).wrapping_sub(self.x0) as u32 as usize;
+        // All in one cell (most lane groups at the low-frequency sites, whose cells span
+        // 100 to 300 vertices): its two columns, splatted, and no pick.
+        if fx.all_in(L::splat(lo), L::splat(lo)) {
+            if let Some(&[v0, v1]) = self.values.get(i..i.wrapping_add(2)) {
+                return lerp(L::splat(v0), L::splat(v1), smooth(x - fx));
+            }
+        }
         if fx.all_in(L::splat(lo), L::splat(lo + 2.0)) {
-            let i = (lo as i32).wrapping_sub(self.x0) as u32 as usize;
             if let Some(&[v0, v1, v2, v3]) = self.values.get(i..i.wrapping_add(4)) {
                 let d = fx - L::splat(lo);
                 let (one, two) = (L::splat(1.0), L::splat(2.0));
