@@ -136,8 +136,8 @@ pub fn cloud_terms_lanes<L: Lane>(
 }
 
 pub fn cloud_terms(u: &CloudFragmentUniforms, v: &CloudVaryings) -> CloudTerms {
-    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
-    let (ambient, diffuse, specular) = cloud_terms_lanes(u, v3(v.view_pos), v3(v.view_normal));
+    let (ambient, diffuse, specular) =
+        cloud_terms_lanes(u, V3::splat(v.view_pos), V3::splat(v.view_normal));
     CloudTerms {
         ambient,
         diffuse,
@@ -156,8 +156,7 @@ fn cloud_fragment_lanes<L: Lane>(u: &CloudFragmentUniforms, pos: V3<L>, normal: 
 
 /// cloud_light.frag `main`.
 pub fn cloud_fragment(u: &CloudFragmentUniforms, v: &CloudVaryings) -> Vec3 {
-    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
-    cloud_fragment_lanes(u, v3(v.view_pos), v3(v.view_normal)).lane(0)
+    cloud_fragment_lanes(u, V3::<f32>::splat(v.view_pos), V3::splat(v.view_normal)).lane(0)
 }
 
 /// cloud_light.frag for fragments in lanes of `L::LANES` (the last group padded with its first

@@ -374,10 +374,9 @@ pub fn ocean_terms(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) -> Oc
 }
 
 fn one_lane(v: &OceanVaryings) -> VaryingLanes<f32> {
-    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
     VaryingLanes {
-        view_pos: v3(v.view_pos),
-        view_normal: v3(v.view_normal),
+        view_pos: V3::splat(v.view_pos),
+        view_normal: V3::splat(v.view_normal),
         wave_height: v.wave_height,
     }
 }
@@ -433,19 +432,18 @@ pub fn combine_lanes<L: Lane>(u: &OceanFragmentUniforms, t: &TermLanes<L>) -> V3
 
 /// Combines the terms as ocean.frag's `main` does.
 pub fn combine(u: &OceanFragmentUniforms, t: &OceanTerms) -> Vec3 {
-    let v3 = |a: Vec3| V3::new(a.x, a.y, a.z);
     let t = TermLanes {
-        ambient: v3(t.ambient),
-        diffuse: v3(t.diffuse),
-        specular: v3(t.specular),
+        ambient: V3::splat(t.ambient),
+        diffuse: V3::splat(t.diffuse),
+        specular: V3::splat(t.specular),
         fresnel: t.fresnel,
         distance_factor: t.distance_factor,
-        water: v3(t.water),
+        water: V3::splat(t.water),
         crest_foam: t.crest_foam,
         steepness: t.steepness,
         streaks: t.streaks,
-        flash_diffuse: v3(t.flash_diffuse),
-        flash_specular: v3(t.flash_specular),
+        flash_diffuse: V3::splat(t.flash_diffuse),
+        flash_specular: V3::splat(t.flash_specular),
         foam: t.foam,
         fog: t.fog,
     };
