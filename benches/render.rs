@@ -15,6 +15,8 @@ use stormsea::{render, Preset, Scene, View};
 static ALLOC: stormsea::alloc::HugePages = stormsea::alloc::HugePages;
 
 fn scene(preset: Preset, n: u32, w: u32, h: u32) -> Scene {
+    // As the binary (idempotent; every benchmark builds its scene here first).
+    stormsea::alloc::configure();
     Scene::preset_with_overrides(
         preset,
         &[

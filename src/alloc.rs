@@ -6,7 +6,7 @@
 //! huge pages to `madvise` (the usual setting), blocks from [`THRESHOLD`] up are mapped
 //! on a 2 MiB boundary and marked `MADV_HUGEPAGE`, which takes a fault per 2 MiB instead.
 //! Everything else, and every other platform, goes to [`System`]. The binary installs it
-//! (`#[global_allocator]`); the library works with any allocator.
+//! (`#[global_allocator]`) and calls [`configure`]; the library works with any allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 
@@ -15,6 +15,23 @@ pub struct HugePages;
 
 /// Blocks at least this large are mapped on their own.
 pub const THRESHOLD: usize = 4 << 20;
+
+/// Tells glibc to serve every block below [`THRESHOLD`] from its heap (the installer calls
+/// this once, first). On its own glibc maps blocks from 128 KiB up afresh until it has freed
+/// a large mapping, and with [`HugePages`] mapping the large blocks it never frees one: the
+/// PNG encoder's buffers then faulted in new pages instead of reusing freed heap memory
+/// (encode 10.3 -> 12.5 ms). A no-op elsewhere.
+pub fn configure() {
+    #[cfg(all(target_os = "linux", target_arch = "x86_64", target_env = "gnu"))]
+    // SAFETY: mallopt only sets a parameter of glibc's allocator; any value is valid.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, THRESHOLD as libc::c_int);
+        // Setting one threshold stops glibc adjusting the other: keep freed heap memory
+        // for reuse (the blended pass frees and takes 1 MB per band) rather than returning
+        // every free at the top to the kernel.
+        libc::mallopt(libc::M_TRIM_THRESHOLD, (8 * THRESHOLD) as libc::c_int);
+    }
+}
 
 #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
 mod map {

@@ -350,6 +350,7 @@ fn run_compare(a: CompareArgs) -> Result<bool, Error> {
 }
 
 fn main() -> ExitCode {
+    stormsea::alloc::configure();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(a) => run_render(a),

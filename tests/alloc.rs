@@ -97,6 +97,8 @@ fn resizing_keeps_contents_across_and_above_the_threshold() {
 
 #[test]
 fn vectors_and_a_frame_work_with_it_installed() {
+    // With glibc's thresholds set as the binary sets them.
+    stormsea::alloc::configure();
     // `vec![0; n]` takes the zeroed path, growth by push the resize path.
     let z = vec![0u64; THRESHOLD];
     assert!(z.iter().all(|&v| v == 0));
