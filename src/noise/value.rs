@@ -318,8 +318,6 @@ impl LatticeRow {
     pub fn noise_lanes<L: Lane>(&self, lattice: &Lattice, x: L) -> L {
         let fx = x.floor();
         let f = fx.to_array();
-        // Neighbouring vertices of a row fall in at most three lattice cells: then four
-        // tabulated columns, splatted and selected lane by lane, replace the per-lane loads.
         let lo = f.as_ref()[0];
         let i = (lo as i32).wrapping_sub(self.x0) as u32 as usize;
         // All in one cell (most lane groups at the low-frequency sites, whose cells span
@@ -329,6 +327,8 @@ impl LatticeRow {
                 return lerp(L::splat(v0), L::splat(v1), smooth(x - fx));
             }
         }
+        // Neighbouring vertices of a row fall in at most three lattice cells: then four
+        // tabulated columns, splatted and selected lane by lane, replace the per-lane loads.
         if fx.all_in(L::splat(lo), L::splat(lo + 2.0)) {
             if let Some(&[v0, v1, v2, v3]) = self.values.get(i..i.wrapping_add(4)) {
                 let d = fx - L::splat(lo);
