@@ -43,6 +43,35 @@ pub const FAR: u8 = 32;
 pub const WINDOW: u8 = 64;
 /// Not a finite position (a culled vertex): every triangle using it is dropped.
 pub const INVALID: u8 = 128;
+/// Every outside bit.
+pub const OUTSIDE: u8 = LEFT | RIGHT | BOTTOM | TOP | NEAR | FAR;
+
+/// What a triangle's outcodes alone decide.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Codes {
+    /// Wholly outside one frustum plane, or using a vertex that is not finite.
+    Culled,
+    /// Every vertex in window form.
+    Inside,
+    /// To be clipped.
+    Clip,
+}
+
+/// [`Codes`] of a triangle's three outcodes.
+#[inline(always)]
+pub fn by_codes(codes: [u8; 3]) -> Codes {
+    let (all, any) = (
+        codes[0] & codes[1] & codes[2],
+        codes[0] | codes[1] | codes[2],
+    );
+    if any & INVALID != 0 || all & OUTSIDE != 0 {
+        Codes::Culled
+    } else if all & WINDOW != 0 {
+        Codes::Inside
+    } else {
+        Codes::Clip
+    }
+}
 
 /// The outcode of a clip position.
 #[inline]
@@ -101,15 +130,10 @@ pub fn classify(
     clip: impl FnOnce() -> [Vec4; 3],
     vars: impl FnOnce() -> [[f32; MAX_VARYINGS]; 3],
 ) -> Clipped {
-    let (all, any) = (
-        codes[0] & codes[1] & codes[2],
-        codes[0] | codes[1] | codes[2],
-    );
-    if any & INVALID != 0 || all & (LEFT | RIGHT | BOTTOM | TOP | NEAR | FAR) != 0 {
-        return Clipped::Culled;
-    }
-    if all & WINDOW != 0 {
-        return Clipped::Inside;
+    match by_codes(codes) {
+        Codes::Culled => return Clipped::Culled,
+        Codes::Inside => return Clipped::Inside,
+        Codes::Clip => {}
     }
     let pos = clip();
     let vars = vars();

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! vertex::run, run_rows (+ viewport: outcodes, window positions) ──> bin (chunks,
-//! near first) ──> raster (clip::classify, setup::Setup, visibility buffer: depth less, ties
+//! near first) ──> raster (triage, clip::classify, setup::Setup, visibility buffer: depth less, ties
 //! by submission order) ──> shade (once per pixel per primitive, quad derivatives, 8 bits per
 //! sample) ──> blend (blended draws in submission order) ──> resolve (samples to pixels)
 //! ```
@@ -22,6 +22,7 @@ pub mod resolve;
 pub mod setup;
 pub mod shade;
 pub mod stats;
+pub mod triage;
 pub mod vertex;
 
 pub use draw::{Blend, Cull, Draw, Fragment, FragmentShader, Indices, PrimRef, Prims};

@@ -6,7 +6,9 @@
 //! 4x4-pixel tile, refreshed after every batch of triangles) shows the triangle hidden: far
 //! water behind nearer waves and cloud spheres behind nearer ones are mostly skipped so,
 //! without changing any sample's result. The coarse test runs first on the corners' float
-//! bounds, before setup (most hidden triangles are never set up), and again per tile.
+//! bounds, before setup (most hidden triangles are never set up), and again per tile. The
+//! first test and the outcode culling run a batch at a time, eight triangles at once, in
+//! [`triage`](super::triage).
 //!
 //! The buffer keeps, per sample, the least `(depth, reference)` pair packed in one `u64`:
 //! window depth first (cleared to 1.0, as glClearDepth; only `depth < 1` passes), then the
@@ -22,6 +24,7 @@ use super::draw::{triangle_ref, ClippedTri, Draw, PrimRef, NONE, PIECE_BITS};
 use super::probe::{FragmentCounts, Probe, Span};
 use super::setup::{sample_x, to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
+use super::triage;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::Relaxed};
 use wide::i32x8;
@@ -174,7 +177,7 @@ impl VisBuffer {
     /// (with [`nearest_key`]'s margin), and its samples lie in [`float_box`]. Boxes of more
     /// than 3x3 tiles are left to setup.
     #[inline(always)]
-    fn hides(&self, pos: &[glam::Vec4; 3]) -> bool {
+    pub(super) fn hides(&self, pos: &[glam::Vec4; 3]) -> bool {
         let Some((x0, y0, x1, y1)) = float_box(pos, self.width, self.height) else {
             return false;
         };
@@ -183,6 +186,28 @@ impl VisBuffer {
         let big = max(max(a.z.abs(), b.z.abs()), c.z.abs()) as f64;
         let key = ordered((lo - big * (1.0 / (1u64 << 20) as f64)) as f32);
         self.occludes_box(x0, y0, x1, y1, key)
+    }
+
+    /// Coarse tiles per row.
+    #[inline(always)]
+    pub(super) fn tiles_x(&self) -> usize {
+        self.tiles_x
+    }
+
+    /// The coarse bound of tile `t` (see [`VisBuffer::zmax`](Self)).
+    #[inline(always)]
+    pub(super) fn tile_bound(&self, t: usize) -> u32 {
+        self.zmax[t].load(Relaxed)
+    }
+
+    /// Random coarse bounds (some tiles cleared, the rest random depths), for tests of the
+    /// coarse test alone.
+    #[cfg(test)]
+    pub(super) fn randomize_bounds(&self, rng: &mut crate::geometry::rng::Rng) {
+        for b in &self.zmax {
+            let z = rng.uniform(-0.2, 1.2);
+            b.store(ordered(if z > 1.0 { 1.0 } else { z }), Relaxed);
+        }
     }
 
     /// Lowers the coarse bounds of the tiles in `dirty` to the greatest depth their samples
@@ -240,13 +265,16 @@ fn max(a: f32, b: f32) -> f32 {
     }
 }
 
+/// How far [`float_box`] widens a triangle's float bounds, in pixels.
+pub(super) const BOX_MARGIN: f32 = 1.0 / 128.0;
+
 /// Inclusive pixel bounds, clamped to the target, that hold every pixel with a sample (of any
 /// pattern) inside a triangle given by its float window positions: the pixels of its float
 /// bounding box widened by more than snapping moves a corner (1/512 pixel) plus the `f32`
 /// rounding of the widening (coordinates under 2^14). `None` where the clamp leaves none.
 #[inline(always)]
 fn float_box(pos: &[glam::Vec4; 3], width: u32, height: u32) -> Option<(i32, i32, i32, i32)> {
-    const MARGIN: f32 = 1.0 / 128.0;
+    const MARGIN: f32 = BOX_MARGIN;
     let [a, b, c] = pos;
     // Truncation is floor for the positive values that matter; negative ones clamp to 0
     // (an extra tile only makes "hidden" harder to reach).
@@ -405,24 +433,34 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool>(
         o.counters.triangles_culled += n;
         return;
     }
-    let mut batch = [[0u32; 3]; 256];
+    let mut batch = [[0u32; 3]; triage::MAX];
     for b0 in (ch.start..ch.end).step_by(batch.len()) {
-        let batch = &mut batch[..(ch.end - b0).min(256)];
+        let batch = &mut batch[..(ch.end - b0).min(triage::MAX)];
         draw.indices.fill(b0, batch);
-        for (t, tri) in (b0..).zip(batch.iter()) {
-            raster_triangle::<COUNT, RASTER>(draw, ch.draw, *tri, triangle_ref(base + t), vis, o);
+        // The batch's culled and hidden triangles end here (the profiler's fragment
+        // counts test no depth).
+        let fates = triage::triage(draw.vertices, batch, vis, !COUNT);
+        let c = &mut o.counters;
+        c.triangles_in += fates.culled + fates.hidden;
+        c.triangles_culled += fates.culled;
+        c.triangles_hidden += fates.hidden;
+        for (k, tested) in fates.each_work() {
+            let r = triangle_ref(base + b0 + k);
+            raster_triangle::<COUNT, RASTER>(draw, ch.draw, batch[k], r, tested, vis, o);
         }
         vis.refresh(&mut o.dirty);
     }
 }
 
-/// Classifies, clips, sets up and rasterizes triangle `r` (vertex indices `tri`).
+/// Classifies, clips, sets up and rasterizes triangle `r` (vertex indices `tri`); `tested`:
+/// the front end found it inside and not hidden by its float bounds already.
 #[inline(always)]
 fn raster_triangle<const COUNT: bool, const RASTER: bool>(
     draw: &Draw<'_>,
     d: usize,
     tri: [u32; 3],
     r: PrimRef,
+    tested: bool,
     vis: &VisBuffer,
     o: &mut RasterOut,
 ) {
@@ -438,7 +476,7 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
         Clipped::Inside => {
             let pos = idx.map(|i| vb.pos[i]);
             // (The profiler's setup-only pass tests too, against the finished frame's bounds.)
-            if !COUNT && vis.hides(&pos) {
+            if !COUNT && !tested && vis.hides(&pos) {
                 c.triangles_hidden += 1;
                 return;
             }

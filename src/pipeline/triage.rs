@@ -1,0 +1,381 @@
+//! The rasterizer's front end for a batch of triangles: which of them need no more work.
+//!
+//! Most triangles of a frame end before setup: culled by their vertices' outcodes (outside
+//! one frustum plane, or using a dropped vertex) or shown hidden by the coarse depth buffer
+//! ([`VisBuffer::hides`]). Deciding that one triangle at a time cost about as much as
+//! setting the rest up; here it is decided eight at a time in AVX2 lanes (run-time
+//! detection), with exactly the scalar decisions ([`fate`]) as the reference and the
+//! fallback. Only the triangles left over ([`Triage::work`]) go on to clipping and setup,
+//! in their order, so nothing downstream changes.
+
+use super::clip::{by_codes, Codes};
+use super::raster::VisBuffer;
+use super::vertex::VertexBuffer;
+
+/// Most triangles one [`triage`] takes (the rasterizer's batch).
+pub const MAX: usize = 256;
+
+/// What the front end decided for one triangle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fate {
+    /// Culled by its outcodes.
+    Culled,
+    /// Inside the guard band and shown hidden by the coarse depth buffer.
+    Hidden,
+    /// Inside, and the coarse test was made and failed: set it up without testing again.
+    Tested,
+    /// Everything else: clipping, setup and (where it applies) the coarse test to come.
+    Work,
+}
+
+/// A batch's decisions as bit sets (bit `k` of word `k / 64` is the batch's triangle `k`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Triage {
+    /// Triangles to clip and set up ([`Fate::Tested`] and [`Fate::Work`]).
+    pub work: [u64; MAX / 64],
+    /// Of those, the ones whose coarse test was made ([`Fate::Tested`]).
+    pub tested: [u64; MAX / 64],
+    pub culled: u64,
+    pub hidden: u64,
+}
+
+impl Triage {
+    fn set(&mut self, k: usize, f: Fate) {
+        let (w, b) = (k / 64, 1u64 << (k % 64));
+        match f {
+            Fate::Culled => self.culled += 1,
+            Fate::Hidden => self.hidden += 1,
+            Fate::Tested => {
+                self.work[w] |= b;
+                self.tested[w] |= b;
+            }
+            Fate::Work => self.work[w] |= b,
+        }
+    }
+
+    /// The batch's triangles to go on with, in order, and whether each was tested.
+    pub fn each_work(&self) -> impl Iterator<Item = (usize, bool)> + '_ {
+        self.work.iter().enumerate().flat_map(move |(w, &bits)| {
+            let tested = self.tested[w];
+            std::iter::successors((bits != 0).then_some(bits), |b| {
+                let b = b & (b - 1);
+                (b != 0).then_some(b)
+            })
+            .map(move |b| {
+                let k = b.trailing_zeros() as usize;
+                (w * 64 + k, tested & (1 << k) != 0)
+            })
+        })
+    }
+}
+
+/// The scalar decision for triangle `tri` of `vb` (the reference the lanes must equal);
+/// without `coarse` (the profiler's fragment counts) nothing is tested for depth.
+#[inline(always)]
+pub fn fate(vb: &VertexBuffer, tri: [u32; 3], vis: &VisBuffer, coarse: bool) -> Fate {
+    match by_codes(tri.map(|i| vb.code[i as usize])) {
+        Codes::Culled => Fate::Culled,
+        Codes::Clip => Fate::Work,
+        Codes::Inside if !coarse => Fate::Work,
+        Codes::Inside => {
+            if vis.hides(&tri.map(|i| vb.pos[i as usize])) {
+                Fate::Hidden
+            } else {
+                Fate::Tested
+            }
+        }
+    }
+}
+
+/// Decides every triangle of `tris` (at most [`MAX`]) against `vis` as it stands.
+pub fn triage(vb: &VertexBuffer, tris: &[[u32; 3]], vis: &VisBuffer, coarse: bool) -> Triage {
+    assert!(tris.len() <= MAX);
+    let mut t = Triage::default();
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if crate::lane::has_avx2() {
+        // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
+        done = unsafe { avx2::triage(vb, tris, vis, coarse, &mut t) };
+    }
+    for (k, &tri) in tris.iter().enumerate().skip(done) {
+        t.set(k, fate(vb, tri, vis, coarse));
+    }
+    t
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::Triage;
+    use crate::pipeline::clip::{INVALID, OUTSIDE, WINDOW};
+    use crate::pipeline::raster::{VisBuffer, TILE_BITS};
+    use crate::pipeline::vertex::VertexBuffer;
+    use std::arch::x86_64::*;
+
+    /// Decides the whole groups of eight of `tris` into `t` (empty so far) and returns how
+    /// many triangles it decided (the rest are left to the scalar [`fate`](super::fate)).
+    ///
+    /// (Gathers were tried for the loads: on Zen 3 they cost as much as the scalar front
+    /// end saved.)
+    #[target_feature(enable = "avx2")]
+    pub(super) fn triage(
+        vb: &VertexBuffer,
+        tris: &[[u32; 3]],
+        vis: &VisBuffer,
+        coarse: bool,
+        t: &mut Triage,
+    ) -> usize {
+        let groups = tris.len() / 8;
+        for g in 0..groups {
+            let group: &[[u32; 3]; 8] = tris[g * 8..g * 8 + 8].try_into().expect("eight");
+            // The outcodes, a bit per lane.
+            let (mut culled, mut window) = (0u32, 0u32);
+            for (k, tri) in group.iter().enumerate() {
+                let c = tri.map(|i| vb.code[i as usize]);
+                let (all, any) = (c[0] & c[1] & c[2], c[0] | c[1] | c[2]);
+                culled |= (((any & INVALID) | (all & OUTSIDE)) != 0) as u32 * (1 << k);
+                window |= ((all & WINDOW) != 0) as u32 * (1 << k);
+            }
+            let inside = window & !culled;
+            let mut hidden = 0;
+            let mut tested = 0;
+            if coarse && inside != 0 {
+                let corners = [0, 1, 2].map(|c| corner(vb, group, c));
+                (hidden, tested) = coarse_test(&corners, vis);
+                (hidden, tested) = (hidden & inside, tested & inside);
+            }
+            let work = !(culled | hidden) & 0xff;
+            let (w, at) = (g / 8, g % 8 * 8);
+            t.work[w] |= (work as u64) << at;
+            t.tested[w] |= (tested as u64) << at;
+            t.culled += culled.count_ones() as u64;
+            t.hidden += hidden.count_ones() as u64;
+        }
+        groups * 8
+    }
+
+    /// Corner `c`'s window x, y and z of each of the group's triangles, one lane each:
+    /// the eight positions loaded whole and transposed.
+    #[target_feature(enable = "avx2")]
+    fn corner(vb: &VertexBuffer, group: &[[u32; 3]; 8], c: usize) -> [__m256; 3] {
+        let p = |k: usize| __m128::from(vb.pos[group[k][c] as usize]);
+        // Lanes k and k + 4 share a register: [v0 | v4], [v1 | v5], ...
+        let a = [0, 1, 2, 3].map(|k| _mm256_set_m128(p(k + 4), p(k)));
+        let (t0, t1) = (
+            _mm256_unpacklo_ps(a[0], a[1]),
+            _mm256_unpackhi_ps(a[0], a[1]),
+        );
+        let (t2, t3) = (
+            _mm256_unpacklo_ps(a[2], a[3]),
+            _mm256_unpackhi_ps(a[2], a[3]),
+        );
+        [
+            _mm256_shuffle_ps::<0x44>(t0, t2),
+            _mm256_shuffle_ps::<0xee>(t0, t2),
+            _mm256_shuffle_ps::<0x44>(t1, t3),
+        ]
+    }
+
+    /// [`VisBuffer::hides`] of eight triangles (`corners[c]`: corner `c`'s window x, y, z)
+    /// whose float pixel boxes span at most 2x2 coarse tiles (four corner tiles, possibly
+    /// the same): returns the lanes shown hidden and the lanes tested (those, the ones with
+    /// no box, and those whose corner tiles do not all hide them). Lanes with larger boxes
+    /// are in neither and are tested later.
+    #[target_feature(enable = "avx2")]
+    fn coarse_test(corners: &[[__m256; 3]; 3], vis: &VisBuffer) -> (u32, u32) {
+        let [x, y, z] = [0, 1, 2].map(|k| corners.map(|c| c[k]));
+        // `min(a, b)` of `raster`: `a < b ? a : b`, which is what MINPS computes.
+        let lo = |v: [__m256; 3]| _mm256_min_ps(_mm256_min_ps(v[0], v[1]), v[2]);
+        let hi = |v: [__m256; 3]| _mm256_max_ps(_mm256_max_ps(v[0], v[1]), v[2]);
+        let margin = _mm256_set1_ps(super::super::raster::BOX_MARGIN);
+        let trunc = |v: __m256| _mm256_cvttps_epi32(v);
+        let zero = _mm256_setzero_si256();
+        let x0 = _mm256_max_epi32(trunc(_mm256_sub_ps(lo(x), margin)), zero);
+        let y0 = _mm256_max_epi32(trunc(_mm256_sub_ps(lo(y), margin)), zero);
+        let x1 = _mm256_min_epi32(
+            trunc(_mm256_add_ps(hi(x), margin)),
+            _mm256_set1_epi32(vis.width as i32 - 1),
+        );
+        let y1 = _mm256_min_epi32(
+            trunc(_mm256_add_ps(hi(y), margin)),
+            _mm256_set1_epi32(vis.height as i32 - 1),
+        );
+        let mask = |v: __m256i| _mm256_movemask_ps(_mm256_castsi256_ps(v)) as u32;
+        let empty = mask(_mm256_or_si256(
+            _mm256_cmpgt_epi32(x0, x1),
+            _mm256_cmpgt_epi32(y0, y1),
+        ));
+        let (tx0, ty0) = (
+            _mm256_srai_epi32::<{ TILE_BITS as i32 }>(x0),
+            _mm256_srai_epi32::<{ TILE_BITS as i32 }>(y0),
+        );
+        let w = _mm256_sub_epi32(_mm256_srai_epi32::<{ TILE_BITS as i32 }>(x1), tx0);
+        let h = _mm256_sub_epi32(_mm256_srai_epi32::<{ TILE_BITS as i32 }>(y1), ty0);
+        let one = _mm256_set1_epi32(1);
+        let large = mask(_mm256_or_si256(
+            _mm256_cmpgt_epi32(w, one),
+            _mm256_cmpgt_epi32(h, one),
+        ));
+        // The key as `hides` computes it: in f64, then rounded to f32 once.
+        let abs = |v: __m256| _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
+        let (zlo, big) = (lo(z), hi(z.map(abs)));
+        let scale = _mm256_set1_pd(1.0 / (1u64 << 20) as f64);
+        let half = |l: __m128, b: __m128| {
+            let d = _mm256_sub_pd(_mm256_cvtps_pd(l), _mm256_mul_pd(_mm256_cvtps_pd(b), scale));
+            _mm256_cvtpd_ps(d)
+        };
+        let key = _mm256_set_m128(
+            half(
+                _mm256_extractf128_ps::<1>(zlo),
+                _mm256_extractf128_ps::<1>(big),
+            ),
+            half(_mm256_castps256_ps128(zlo), _mm256_castps256_ps128(big)),
+        );
+        // `ordered`: the sign bit set flips every bit, otherwise only the sign.
+        let bits = _mm256_castps_si256(_mm256_add_ps(key, _mm256_setzero_ps()));
+        let key = _mm256_xor_si256(
+            bits,
+            _mm256_or_si256(_mm256_srai_epi32::<31>(bits), _mm256_set1_epi32(i32::MIN)),
+        );
+        let t00 = _mm256_add_epi32(
+            _mm256_mullo_epi32(ty0, _mm256_set1_epi32(vis.tiles_x() as i32)),
+            tx0,
+        );
+        let (mut keys, mut tiles, mut ws, mut hs) = ([0u32; 8], [0i32; 8], [0i32; 8], [0i32; 8]);
+        // SAFETY: stores of eight 32-bit lanes into arrays of eight.
+        unsafe {
+            _mm256_storeu_si256(keys.as_mut_ptr() as *mut __m256i, key);
+            _mm256_storeu_si256(tiles.as_mut_ptr() as *mut __m256i, t00);
+            _mm256_storeu_si256(ws.as_mut_ptr() as *mut __m256i, w);
+            _mm256_storeu_si256(hs.as_mut_ptr() as *mut __m256i, h);
+        }
+        let mut hidden = 0;
+        let mut open = !(empty | large) & 0xff;
+        while open != 0 {
+            let k = open.trailing_zeros() as usize;
+            open &= open - 1;
+            let t = tiles[k] as usize;
+            let below = t + hs[k] as usize * vis.tiles_x();
+            let far = vis
+                .tile_bound(t)
+                .max(vis.tile_bound(t + ws[k] as usize))
+                .max(vis.tile_bound(below))
+                .max(vis.tile_bound(below + ws[k] as usize));
+            if keys[k] > far {
+                hidden |= 1 << k;
+            }
+        }
+        (hidden, !large & 0xff & !hidden)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::rng::Rng;
+    use crate::pipeline::vertex::Viewport;
+    use glam::Vec4;
+
+    /// A vertex buffer of random clip positions in clusters of four (some far outside,
+    /// some behind the eye, some NaN, most a pixel or two apart within their cluster),
+    /// projected as the vertex stage projects them.
+    fn buffer(rng: &mut Rng, n: usize, w: u32, h: u32) -> VertexBuffer {
+        let mut centre = Vec4::ZERO;
+        let mut pos: Vec<Vec4> = (0..n)
+            .map(|k| {
+                if k % 4 == 0 {
+                    let wc = rng.uniform(0.05, 4.0);
+                    let spread = if k % 7 == 0 { 12.0 } else { 1.1 };
+                    centre = Vec4::new(
+                        rng.uniform(-spread, spread) * wc,
+                        rng.uniform(-spread, spread) * wc,
+                        rng.uniform(-1.2, 1.2) * wc,
+                        if k % 31 == 0 { -wc } else { wc },
+                    );
+                }
+                let r = if k % 3 == 0 { 0.2 } else { 0.03 } * centre.w.abs();
+                let p = centre
+                    + Vec4::new(
+                        rng.uniform(-r, r),
+                        rng.uniform(-r, r),
+                        rng.uniform(-0.05, 0.05) * centre.w,
+                        0.0,
+                    );
+                if k % 97 == 0 {
+                    Vec4::NAN
+                } else {
+                    p
+                }
+            })
+            .collect();
+        let mut code = vec![0; n];
+        Viewport {
+            width: w,
+            height: h,
+        }
+        .project(&mut pos, &mut code);
+        VertexBuffer {
+            pos,
+            varyings: Vec::new(),
+            stride: 0,
+            code,
+        }
+    }
+
+    #[test]
+    fn lanes_decide_as_the_scalar_front_end() {
+        // Random buffers and batches (neighbouring vertices, so boxes are small as on the
+        // grid, and random ones), against a coarse buffer with random bounds: every
+        // triangle the lanes decide gets the scalar decision, and those they leave
+        // untested are ones the scalar test finds hidden or not. Also the batch tails and
+        // indices near the buffer's end, which the lanes leave to the scalar code.
+        let mut rng = Rng::new(17);
+        let (w, h) = (96, 64);
+        let mut seen = [0usize; 4];
+        for round in 0..60 {
+            let n = 200 + round * 40;
+            let vb = buffer(&mut rng, n, w, h);
+            let vis = VisBuffer::new(w, h, 1);
+            vis.randomize_bounds(&mut rng);
+            let len = if round % 5 == 0 { 253 } else { MAX };
+            let tris: Vec<[u32; 3]> = (0..len)
+                .map(|_| {
+                    let a = rng.uniform(0.0, n as f32) as u32 % (n as u32 & !3);
+                    if rng.uniform(0.0, 1.0) < 0.5 {
+                        [0; 3].map(|_| rng.uniform(0.0, n as f32) as u32 % n as u32)
+                    } else {
+                        let b = a - a % 4;
+                        [b, b + 1 + (a % 2), b + 3]
+                    }
+                })
+                .collect();
+            for coarse in [true, false] {
+                let t = triage(&vb, &tris, &vis, coarse);
+                let mut got = vec![None; tris.len()];
+                for (k, tested) in t.each_work() {
+                    got[k] = Some(tested);
+                }
+                let (mut culled, mut hidden) = (0, 0);
+                for (k, &tri) in tris.iter().enumerate() {
+                    let want = fate(&vb, tri, &vis, coarse);
+                    seen[want as usize] += 1;
+                    match (want, got[k]) {
+                        (Fate::Culled, None) => culled += 1,
+                        (Fate::Hidden, None) => hidden += 1,
+                        (Fate::Tested, Some(true)) | (Fate::Work, Some(false)) => {}
+                        // Left untested: a box the lanes do not take, tested later.
+                        (Fate::Tested | Fate::Hidden, Some(false)) => {
+                            assert!(coarse);
+                            let pos = tri.map(|i| vb.pos[i as usize]);
+                            assert!(vis.hides(&pos) == (want == Fate::Hidden));
+                        }
+                        (want, got) => panic!("triangle {k} {tri:?}: {want:?}, lanes {got:?}"),
+                    }
+                }
+                // The untested hidden ones are not counted hidden here.
+                assert_eq!(t.culled, culled);
+                assert!(t.hidden <= hidden);
+            }
+        }
+        assert!(seen.iter().all(|&s| s > 500), "{seen:?}");
+    }
+}
