@@ -140,8 +140,7 @@ mod avx2 {
             let mut tested = 0;
             if coarse && inside != 0 {
                 let corners = [0, 1, 2].map(|c| corner(vb, group, c));
-                (hidden, tested) = coarse_test(&corners, vis);
-                (hidden, tested) = (hidden & inside, tested & inside);
+                (hidden, tested) = coarse_test(&corners, inside, vis);
             }
             let work = !(culled | hidden) & 0xff;
             let (w, at) = (g / 8, g % 8 * 8);
@@ -179,9 +178,9 @@ mod avx2 {
     /// whose float pixel boxes span at most 2x2 coarse tiles (four corner tiles, possibly
     /// the same): returns the lanes shown hidden and the lanes tested (those, the ones with
     /// no box, and those whose corner tiles do not all hide them). Lanes with larger boxes
-    /// are in neither and are tested later.
+    /// are in neither and are tested later, and so are lanes not in `inside`.
     #[target_feature(enable = "avx2")]
-    fn coarse_test(corners: &[[__m256; 3]; 3], vis: &VisBuffer) -> (u32, u32) {
+    fn coarse_test(corners: &[[__m256; 3]; 3], inside: u32, vis: &VisBuffer) -> (u32, u32) {
         let [x, y, z] = [0, 1, 2].map(|k| corners.map(|c| c[k]));
         // `min(a, b)` of `raster`: `a < b ? a : b`, which is what MINPS computes.
         let lo = |v: [__m256; 3]| _mm256_min_ps(_mm256_min_ps(v[0], v[1]), v[2]);
@@ -249,7 +248,7 @@ mod avx2 {
             _mm256_storeu_si256(hs.as_mut_ptr() as *mut __m256i, h);
         }
         let mut hidden = 0;
-        let mut open = !(empty | large) & 0xff;
+        let mut open = inside & !(empty | large) & 0xff;
         while open != 0 {
             let k = open.trailing_zeros() as usize;
             open &= open - 1;
@@ -264,7 +263,7 @@ mod avx2 {
                 hidden |= 1 << k;
             }
         }
-        (hidden, !large & 0xff & !hidden)
+        (hidden, inside & !large & !hidden)
     }
 }
 
