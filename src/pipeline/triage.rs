@@ -174,11 +174,11 @@ mod avx2 {
         ]
     }
 
-    /// [`VisBuffer::hides`] of eight triangles (`corners[c]`: corner `c`'s window x, y, z)
-    /// whose float pixel boxes span at most 2x2 coarse tiles (four corner tiles, possibly
-    /// the same): returns the lanes shown hidden and the lanes tested (those, the ones with
-    /// no box, and those whose corner tiles do not all hide them). Lanes with larger boxes
-    /// are in neither and are tested later, and so are lanes not in `inside`.
+    /// [`VisBuffer::hides`] of the `inside` lanes of eight triangles (`corners[c]`: corner
+    /// `c`'s window x, y, z): returns the lanes shown hidden and the lanes tested (all of
+    /// `inside`). As in `hides`, boxes of up to 3x3 coarse tiles are tested (the tiles of
+    /// its corners, edges and middle, the same tile more than once for smaller ones) and
+    /// larger ones, like lanes with no box, are not hidden.
     #[target_feature(enable = "avx2")]
     fn coarse_test(corners: &[[__m256; 3]; 3], inside: u32, vis: &VisBuffer) -> (u32, u32) {
         let [x, y, z] = [0, 1, 2].map(|k| corners.map(|c| c[k]));
@@ -209,10 +209,10 @@ mod avx2 {
         );
         let w = _mm256_sub_epi32(_mm256_srai_epi32::<{ TILE_BITS as i32 }>(x1), tx0);
         let h = _mm256_sub_epi32(_mm256_srai_epi32::<{ TILE_BITS as i32 }>(y1), ty0);
-        let one = _mm256_set1_epi32(1);
+        let two = _mm256_set1_epi32(2);
         let large = mask(_mm256_or_si256(
-            _mm256_cmpgt_epi32(w, one),
-            _mm256_cmpgt_epi32(h, one),
+            _mm256_cmpgt_epi32(w, two),
+            _mm256_cmpgt_epi32(h, two),
         ));
         // The key as `hides` computes it: in f64, then rounded to f32 once.
         let abs = |v: __m256| _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
@@ -252,18 +252,27 @@ mod avx2 {
         while open != 0 {
             let k = open.trailing_zeros() as usize;
             open &= open - 1;
-            let t = tiles[k] as usize;
-            let below = t + hs[k] as usize * vis.tiles_x();
-            let far = vis
-                .tile_bound(t)
-                .max(vis.tile_bound(t + ws[k] as usize))
-                .max(vis.tile_bound(below))
-                .max(vis.tile_bound(below + ws[k] as usize));
+            let (t, w, h) = (tiles[k] as usize, ws[k] as usize, hs[k] as usize);
+            let bound = |j: usize, i: usize| vis.tile_bound(t + j * vis.tiles_x() + i);
+            // Most boxes span at most 2x2 tiles: their four corners are every tile.
+            let mut far = bound(0, 0)
+                .max(bound(0, w))
+                .max(bound(h, 0))
+                .max(bound(h, w));
+            if w == 2 || h == 2 {
+                let (mw, mh) = (w / 2, h / 2);
+                far = far
+                    .max(bound(0, mw))
+                    .max(bound(mh, 0))
+                    .max(bound(mh, mw))
+                    .max(bound(mh, w))
+                    .max(bound(h, mw));
+            }
             if keys[k] > far {
                 hidden |= 1 << k;
             }
         }
-        (hidden, inside & !large & !hidden)
+        (hidden, inside & !hidden)
     }
 }
 
@@ -324,9 +333,8 @@ mod tests {
     fn lanes_decide_as_the_scalar_front_end() {
         // Random buffers and batches (neighbouring vertices, so boxes are small as on the
         // grid, and random ones), against a coarse buffer with random bounds: every
-        // triangle the lanes decide gets the scalar decision, and those they leave
-        // untested are ones the scalar test finds hidden or not. Also the batch tails and
-        // indices near the buffer's end, which the lanes leave to the scalar code.
+        // triangle gets the scalar decision (batch tails, which the lanes leave to the
+        // scalar code, included).
         let mut rng = Rng::new(17);
         let (w, h) = (96, 64);
         let mut seen = [0usize; 4];
@@ -361,18 +369,10 @@ mod tests {
                         (Fate::Culled, None) => culled += 1,
                         (Fate::Hidden, None) => hidden += 1,
                         (Fate::Tested, Some(true)) | (Fate::Work, Some(false)) => {}
-                        // Left untested: a box the lanes do not take, tested later.
-                        (Fate::Tested | Fate::Hidden, Some(false)) => {
-                            assert!(coarse);
-                            let pos = tri.map(|i| vb.pos[i as usize]);
-                            assert!(vis.hides(&pos) == (want == Fate::Hidden));
-                        }
                         (want, got) => panic!("triangle {k} {tri:?}: {want:?}, lanes {got:?}"),
                     }
                 }
-                // The untested hidden ones are not counted hidden here.
-                assert_eq!(t.culled, culled);
-                assert!(t.hidden <= hidden);
+                assert_eq!((t.culled, t.hidden), (culled, hidden));
             }
         }
         assert!(seen.iter().all(|&s| s > 500), "{seen:?}");
