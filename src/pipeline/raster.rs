@@ -444,23 +444,22 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool>(
         c.triangles_in += fates.culled + fates.hidden;
         c.triangles_culled += fates.culled;
         c.triangles_hidden += fates.hidden;
-        for (k, tested) in fates.each_work() {
+        for k in fates.each_work() {
             let r = triangle_ref(base + b0 + k);
-            raster_triangle::<COUNT, RASTER>(draw, ch.draw, batch[k], r, tested, vis, o);
+            raster_triangle::<COUNT, RASTER>(draw, ch.draw, batch[k], r, vis, o);
         }
         vis.refresh(&mut o.dirty);
     }
 }
 
-/// Classifies, clips, sets up and rasterizes triangle `r` (vertex indices `tri`); `tested`:
-/// the front end found it inside and not hidden by its float bounds already.
+/// Clips, sets up and rasterizes triangle `r` (vertex indices `tri`), which the front end
+/// ([`triage`]) did not cull or show hidden.
 #[inline(always)]
 fn raster_triangle<const COUNT: bool, const RASTER: bool>(
     draw: &Draw<'_>,
     d: usize,
     tri: [u32; 3],
     r: PrimRef,
-    tested: bool,
     vis: &VisBuffer,
     o: &mut RasterOut,
 ) {
@@ -475,11 +474,6 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
         Clipped::Culled => c.triangles_culled += 1,
         Clipped::Inside => {
             let pos = idx.map(|i| vb.pos[i]);
-            // (The profiler's setup-only pass tests too, against the finished frame's bounds.)
-            if !COUNT && !tested && vis.hides(&pos) {
-                c.triangles_hidden += 1;
-                return;
-            }
             if let Some(s) = set_up(pos, vis, c) {
                 if draw.cull.drops(s.front_facing()) {
                     c.triangles_backface += 1;

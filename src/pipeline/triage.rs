@@ -22,19 +22,15 @@ pub enum Fate {
     Culled,
     /// Inside the guard band and shown hidden by the coarse depth buffer.
     Hidden,
-    /// Inside, and the coarse test was made and failed: set it up without testing again.
-    Tested,
-    /// Everything else: clipping, setup and (where it applies) the coarse test to come.
+    /// Everything else: to clip (where it must be) and set up, the coarse test made.
     Work,
 }
 
 /// A batch's decisions as bit sets (bit `k` of word `k / 64` is the batch's triangle `k`).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Triage {
-    /// Triangles to clip and set up ([`Fate::Tested`] and [`Fate::Work`]).
+    /// Triangles to clip and set up ([`Fate::Work`]).
     pub work: [u64; MAX / 64],
-    /// Of those, the ones whose coarse test was made ([`Fate::Tested`]).
-    pub tested: [u64; MAX / 64],
     pub culled: u64,
     pub hidden: u64,
 }
@@ -45,26 +41,18 @@ impl Triage {
         match f {
             Fate::Culled => self.culled += 1,
             Fate::Hidden => self.hidden += 1,
-            Fate::Tested => {
-                self.work[w] |= b;
-                self.tested[w] |= b;
-            }
             Fate::Work => self.work[w] |= b,
         }
     }
 
-    /// The batch's triangles to go on with, in order, and whether each was tested.
-    pub fn each_work(&self) -> impl Iterator<Item = (usize, bool)> + '_ {
+    /// The batch's triangles to go on with, in order.
+    pub fn each_work(&self) -> impl Iterator<Item = usize> + '_ {
         self.work.iter().enumerate().flat_map(move |(w, &bits)| {
-            let tested = self.tested[w];
             std::iter::successors((bits != 0).then_some(bits), |b| {
                 let b = b & (b - 1);
                 (b != 0).then_some(b)
             })
-            .map(move |b| {
-                let k = b.trailing_zeros() as usize;
-                (w * 64 + k, tested & (1 << k) != 0)
-            })
+            .map(move |b| w * 64 + b.trailing_zeros() as usize)
         })
     }
 }
@@ -81,7 +69,7 @@ pub fn fate(vb: &VertexBuffer, tri: [u32; 3], vis: &VisBuffer, coarse: bool) -> 
             if vis.hides(&tri.map(|i| vb.pos[i as usize])) {
                 Fate::Hidden
             } else {
-                Fate::Tested
+                Fate::Work
             }
         }
     }
@@ -137,15 +125,13 @@ mod avx2 {
             }
             let inside = window & !culled;
             let mut hidden = 0;
-            let mut tested = 0;
             if coarse && inside != 0 {
                 let corners = [0, 1, 2].map(|c| corner(vb, group, c));
-                (hidden, tested) = coarse_test(&corners, inside, vis);
+                hidden = coarse_test(&corners, inside, vis);
             }
             let work = !(culled | hidden) & 0xff;
             let (w, at) = (g / 8, g % 8 * 8);
             t.work[w] |= (work as u64) << at;
-            t.tested[w] |= (tested as u64) << at;
             t.culled += culled.count_ones() as u64;
             t.hidden += hidden.count_ones() as u64;
         }
@@ -175,12 +161,11 @@ mod avx2 {
     }
 
     /// [`VisBuffer::hides`] of the `inside` lanes of eight triangles (`corners[c]`: corner
-    /// `c`'s window x, y, z): returns the lanes shown hidden and the lanes tested (all of
-    /// `inside`). As in `hides`, boxes of up to 3x3 coarse tiles are tested (the tiles of
+    /// `c`'s window x, y, z): the lanes shown hidden. As in `hides`, boxes of up to 3x3 coarse tiles are tested (the tiles of
     /// its corners, edges and middle, the same tile more than once for smaller ones) and
     /// larger ones, like lanes with no box, are not hidden.
     #[target_feature(enable = "avx2")]
-    fn coarse_test(corners: &[[__m256; 3]; 3], inside: u32, vis: &VisBuffer) -> (u32, u32) {
+    fn coarse_test(corners: &[[__m256; 3]; 3], inside: u32, vis: &VisBuffer) -> u32 {
         let [x, y, z] = [0, 1, 2].map(|k| corners.map(|c| c[k]));
         // `min(a, b)` of `raster`: `a < b ? a : b`, which is what MINPS computes.
         let lo = |v: [__m256; 3]| _mm256_min_ps(_mm256_min_ps(v[0], v[1]), v[2]);
@@ -272,7 +257,7 @@ mod avx2 {
                 hidden |= 1 << k;
             }
         }
-        (hidden, inside & !hidden)
+        hidden
     }
 }
 
@@ -337,7 +322,7 @@ mod tests {
         // scalar code, included).
         let mut rng = Rng::new(17);
         let (w, h) = (96, 64);
-        let mut seen = [0usize; 4];
+        let mut seen = [0usize; 3];
         for round in 0..60 {
             let n = 200 + round * 40;
             let vb = buffer(&mut rng, n, w, h);
@@ -357,18 +342,18 @@ mod tests {
                 .collect();
             for coarse in [true, false] {
                 let t = triage(&vb, &tris, &vis, coarse);
-                let mut got = vec![None; tris.len()];
-                for (k, tested) in t.each_work() {
-                    got[k] = Some(tested);
+                let mut got = vec![false; tris.len()];
+                for k in t.each_work() {
+                    got[k] = true;
                 }
                 let (mut culled, mut hidden) = (0, 0);
                 for (k, &tri) in tris.iter().enumerate() {
                     let want = fate(&vb, tri, &vis, coarse);
                     seen[want as usize] += 1;
                     match (want, got[k]) {
-                        (Fate::Culled, None) => culled += 1,
-                        (Fate::Hidden, None) => hidden += 1,
-                        (Fate::Tested, Some(true)) | (Fate::Work, Some(false)) => {}
+                        (Fate::Culled, false) => culled += 1,
+                        (Fate::Hidden, false) => hidden += 1,
+                        (Fate::Work, true) => {}
                         (want, got) => panic!("triangle {k} {tri:?}: {want:?}, lanes {got:?}"),
                     }
                 }
