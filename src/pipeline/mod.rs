@@ -4,8 +4,9 @@
 //! ```text
 //! vertex::run, run_rows (+ viewport: outcodes, window positions) ──> bin (chunks,
 //! near first) ──> raster (triage, clip::classify, setup::Setup, visibility buffer: depth
-//! less, ties by submission order) ──> shade (once per pixel per primitive, quad derivatives, 8 bits per
-//! sample) ──> blend (blended draws in submission order) ──> resolve (samples to pixels)
+//! less, ties by submission order) ──> shade (once per pixel per primitive, quad
+//! derivatives, 8 bits per sample) ──> blend (blended draws in submission order) ──>
+//! resolve (samples to pixels)
 //! ```
 //!
 //! Every stage is deterministic: the visibility buffer keeps an order-independent minimum

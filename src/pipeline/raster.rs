@@ -274,14 +274,13 @@ pub(super) const BOX_MARGIN: f32 = 1.0 / 128.0;
 /// rounding of the widening (coordinates under 2^14). `None` where the clamp leaves none.
 #[inline(always)]
 fn float_box(pos: &[glam::Vec4; 3], width: u32, height: u32) -> Option<(i32, i32, i32, i32)> {
-    const MARGIN: f32 = BOX_MARGIN;
     let [a, b, c] = pos;
     // Truncation is floor for the positive values that matter; negative ones clamp to 0
     // (an extra tile only makes "hidden" harder to reach).
-    let x0 = ((min(min(a.x, b.x), c.x) - MARGIN) as i32).max(0);
-    let y0 = ((min(min(a.y, b.y), c.y) - MARGIN) as i32).max(0);
-    let x1 = ((max(max(a.x, b.x), c.x) + MARGIN) as i32).min(width as i32 - 1);
-    let y1 = ((max(max(a.y, b.y), c.y) + MARGIN) as i32).min(height as i32 - 1);
+    let x0 = ((min(min(a.x, b.x), c.x) - BOX_MARGIN) as i32).max(0);
+    let y0 = ((min(min(a.y, b.y), c.y) - BOX_MARGIN) as i32).max(0);
+    let x1 = ((max(max(a.x, b.x), c.x) + BOX_MARGIN) as i32).min(width as i32 - 1);
+    let y1 = ((max(max(a.y, b.y), c.y) + BOX_MARGIN) as i32).min(height as i32 - 1);
     (x0 <= x1 && y0 <= y1).then_some((x0, y0, x1, y1))
 }
 

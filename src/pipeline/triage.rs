@@ -161,9 +161,10 @@ mod avx2 {
     }
 
     /// [`VisBuffer::hides`] of the `inside` lanes of eight triangles (`corners[c]`: corner
-    /// `c`'s window x, y, z): the lanes shown hidden. As in `hides`, boxes of up to 3x3 coarse tiles are tested (the tiles of
-    /// its corners, edges and middle, the same tile more than once for smaller ones) and
-    /// larger ones, like lanes with no box, are not hidden.
+    /// `c`'s window x, y, z): the lanes shown hidden. As in `hides`, boxes of up to 3x3
+    /// coarse tiles are tested (the tiles of their corners, edges and middle, the same tile
+    /// more than once for smaller ones) and larger ones, like lanes with no box, are not
+    /// hidden.
     #[target_feature(enable = "avx2")]
     fn coarse_test(corners: &[[__m256; 3]; 3], inside: u32, vis: &VisBuffer) -> u32 {
         let [x, y, z] = [0, 1, 2].map(|k| corners.map(|c| c[k]));
