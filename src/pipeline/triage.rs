@@ -94,7 +94,7 @@ pub fn triage(vb: &VertexBuffer, tris: &[[u32; 3]], vis: &VisBuffer, coarse: boo
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::Triage;
-    use crate::pipeline::clip::{INVALID, OUTSIDE, WINDOW};
+    use crate::pipeline::clip::{by_codes, Codes};
     use crate::pipeline::raster::{VisBuffer, TILE_BITS};
     use crate::pipeline::vertex::VertexBuffer;
     use std::arch::x86_64::*;
@@ -115,15 +115,13 @@ mod avx2 {
         let groups = tris.len() / 8;
         for g in 0..groups {
             let group: &[[u32; 3]; 8] = tris[g * 8..g * 8 + 8].try_into().expect("eight");
-            // The outcodes, a bit per lane.
-            let (mut culled, mut window) = (0u32, 0u32);
+            // The outcodes' verdicts, a bit per lane.
+            let (mut culled, mut inside) = (0u32, 0u32);
             for (k, tri) in group.iter().enumerate() {
-                let c = tri.map(|i| vb.code[i as usize]);
-                let (all, any) = (c[0] & c[1] & c[2], c[0] | c[1] | c[2]);
-                culled |= (((any & INVALID) | (all & OUTSIDE)) != 0) as u32 * (1 << k);
-                window |= ((all & WINDOW) != 0) as u32 * (1 << k);
+                let v = by_codes(tri.map(|i| vb.code[i as usize]));
+                culled |= ((v == Codes::Culled) as u32) << k;
+                inside |= ((v == Codes::Inside) as u32) << k;
             }
-            let inside = window & !culled;
             let mut hidden = 0;
             if coarse && inside != 0 {
                 let corners = [0, 1, 2].map(|c| corner(vb, group, c));
