@@ -16,7 +16,7 @@ use crate::shaders::cloud_report::CloudReportUniforms;
 use crate::shaders::lightning::{BoltShader, Flash};
 use crate::shaders::ocean_fragment::OceanFragmentUniforms;
 use crate::shaders::ocean_vertex::{
-    ocean_vertex_lanes, OceanVaryings, OceanVertexUniforms, RowNoise,
+    derived_varyings, ocean_vertex_lanes, OceanVaryings, OceanVertexUniforms, RowNoise,
 };
 use crate::{Error, Image};
 use glam::{Mat3, Vec3, Vec4};
@@ -504,12 +504,13 @@ fn ocean_vertex_stage(
     lens.push(1);
     pipeline::vertex::run_rows(
         &lens,
-        OceanVaryings::COUNT,
+        OceanVaryings::STORED,
         viewport,
         RowNoise::default,
         |rows, z, out| vertex_row(u, grid, rows, z, out),
         probe,
     )
+    .with_derived(derived_varyings(u.view, u.proj))
 }
 
 crate::lane::simd_kernel_avx512! {
@@ -540,7 +541,7 @@ fn vertex_row_lanes<L: Lane>(
         }
         return;
     };
-    let stride = OceanVaryings::COUNT;
+    let stride = OceanVaryings::STORED;
     let n = out.pos.len();
     let last = n.saturating_sub(1);
     let base = span.offset as usize;
@@ -566,7 +567,8 @@ fn vertex_row_lanes<L: Lane>(
                 c[2].as_ref()[j],
                 c[3].as_ref()[j],
             );
-            for (m, comp) in v.iter().enumerate() {
+            // The rest of the varyings follow from the position (`derived_varyings`).
+            for (m, comp) in v[..stride].iter().enumerate() {
                 out.var[i * stride + m] = comp.as_ref()[j];
             }
             if let Some(code) = &code {

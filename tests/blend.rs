@@ -35,6 +35,7 @@ fn quad(x0: f32, x1: f32, z: f32, color: [f32; 3]) -> VertexBuffer {
         varyings: color.repeat(4),
         stride: 3,
         code: Vec::new(),
+        ..Default::default()
     };
     pipeline::vertex::viewport_transform(&mut vb, W, H);
     vb

@@ -81,6 +81,7 @@ pub fn draw_with(
         varyings: varyings.iter().flatten().copied().collect(),
         stride: 3,
         code: Vec::new(),
+        ..Default::default()
     };
     pipeline::vertex::viewport_transform(&mut vb, w, h);
     let draws = [Draw {

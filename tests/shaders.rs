@@ -323,17 +323,53 @@ fn eight_lanes_agree_with_one_lane() {
                 2e-3,
             );
             close3(
-                Vec3::new(lane(v8[0]), lane(v8[1]), lane(v8[2])),
+                Vec3::new(lane(v8[3]), lane(v8[4]), lane(v8[5])),
                 v.view_pos,
                 2e-3,
             );
             close3(
-                Vec3::new(lane(v8[3]), lane(v8[4]), lane(v8[5])),
+                Vec3::new(lane(v8[0]), lane(v8[1]), lane(v8[2])),
                 v.view_normal,
                 1e-5,
             );
             assert!(close(lane(v8[6]), v.wave_height, 1e-3));
         }
+    }
+}
+
+#[test]
+fn derived_varyings_are_the_vertex_shaders_view_position_and_height() {
+    // The ocean stores only its normals; the view position and wave height come back from
+    // the clip position. For the presets' cameras and vertices near and far (in front of
+    // the eye), they match what ocean.vert computes to 1e-6 of the distance from the eye.
+    use stormsea::geometry::Camera;
+    use stormsea::shaders::ocean_vertex::{derived_varyings, ocean_vertex, RowNoise};
+    for preset in [Preset::Storm, Preset::Original] {
+        let scene = preset.scene();
+        let cam = Camera::new(&scene);
+        let u = OceanVertexUniforms::new(&scene, cam.view, cam.proj, -12000.0, 12000.0);
+        let d = derived_varyings(cam.view, cam.proj);
+        assert_eq!(d.len(), OceanVaryings::COUNT - OceanVaryings::STORED);
+        let mut rows = RowNoise::default();
+        let mut seen = 0;
+        for i in 0..400 {
+            let (x, z) = (-6000.0 + 31.7 * i as f32, 1000.0 - 29.3 * i as f32);
+            let (clip, v) = ocean_vertex(&u, &mut rows, Vec3::new(x, 2.5, z));
+            if clip.w <= 0.0 {
+                continue;
+            }
+            seen += 1;
+            let got = d.at_clip(clip).to_array();
+            let tol = 1e-6 * v.view_pos.length().max(1.0);
+            close3(Vec3::new(got[0], got[1], got[2]), v.view_pos, tol);
+            assert!(
+                close(got[3], v.wave_height, tol),
+                "{} vs {}",
+                got[3],
+                v.wave_height
+            );
+        }
+        assert!(seen > 100, "{seen} vertices in front of the eye");
     }
 }
 

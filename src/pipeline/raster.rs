@@ -1070,6 +1070,7 @@ mod tests {
             pos,
             stride: 1,
             code: Vec::new(),
+            ..Default::default()
         };
         vertex::viewport_transform(&mut vb, w, h);
         assert!(vb.code.iter().all(|&c| c & clip::WINDOW != 0));

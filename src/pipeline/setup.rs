@@ -402,6 +402,13 @@ impl Setup {
     /// plane does not reach that point in front of the eye.
     #[inline(always)]
     pub fn weights_from_edges(&self, e: [i64; 3]) -> Option<[f32; 3]> {
+        self.weights_and_w_from_edges(e).map(|(w, _)| w)
+    }
+
+    /// [`Setup::weights_from_edges`] and the clip `w` of the triangle's plane at that point
+    /// (from its linearly interpolated `1/w`).
+    #[inline(always)]
+    pub fn weights_and_w_from_edges(&self, e: [i64; 3]) -> Option<([f32; 3], f32)> {
         // Below 2^53 in magnitude (guard-band coordinates), so exact in f64.
         let l = e.map(|v| v as f64);
         let p = [
@@ -414,11 +421,16 @@ impl Setup {
             return None;
         }
         let inv = 1.0 / sum;
-        Some([
-            (p[0] * inv) as f32,
-            (p[1] * inv) as f32,
-            (p[2] * inv) as f32,
-        ])
+        // 1/w is l . inv_w / (l0 + l1 + l2), linear in the screen.
+        let w = (l[0] + l[1] + l[2]) * inv;
+        Some((
+            [
+                (p[0] * inv) as f32,
+                (p[1] * inv) as f32,
+                (p[2] * inv) as f32,
+            ],
+            w as f32,
+        ))
     }
 }
 

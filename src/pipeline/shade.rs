@@ -18,16 +18,25 @@ use wide::f32x8;
 
 /// The primitive last shaded, kept while consecutive pixels share it.
 struct Current {
-    r: u32,
-    draw: usize,
+    r: PrimRef,
     setup: Setup,
-    /// Varying count and the corners' varyings in setup order.
-    n: usize,
+    /// The corners' stored varyings in setup order.
     v: [f32x8; 3],
+}
+
+/// What shading needs of the draw of the primitive last shaded (draws change seldom).
+struct DrawState {
+    draw: usize,
+    /// Varyings the shader reads (stored and derived).
+    n: usize,
     /// Whether the draw's shader reads derivatives ([`FragmentShader::uses_derivatives`]).
     ///
     /// [`FragmentShader::uses_derivatives`]: super::FragmentShader::uses_derivatives
     derivatives: bool,
+    /// The buffer's [`Derived::lanes`], if it derives varyings.
+    ///
+    /// [`Derived::lanes`]: super::vertex::Derived::lanes
+    derived: Option<[f32x8; 4]>,
 }
 
 #[inline]
@@ -421,6 +430,7 @@ fn run_batch(
 /// Runs fragment shaders, keeping the last primitive's setup while pixels share it.
 pub(super) struct Shader {
     cached: Option<Current>,
+    draw: Option<DrawState>,
     pub(super) invocations: u64,
     /// Factor on derivatives ([`Target::derivative_scale`](super::Target)).
     scale: f32,
@@ -430,6 +440,7 @@ impl Shader {
     pub(super) fn new(derivative_scale: f32) -> Self {
         Shader {
             cached: None,
+            draw: None,
             invocations: 0,
             scale: derivative_scale,
         }
@@ -462,7 +473,7 @@ impl Shader {
             *q = self.interpolate(prims, r, x, y);
             *a = self.area();
         }
-        let Current { n, draw, .. } = *self.cached.as_ref().unwrap();
+        let DrawState { n, draw, .. } = *self.draw.as_ref().unwrap();
         let draw = &prims.draws[draw];
         let frags: [Fragment<'_>; BATCH] = std::array::from_fn(|k| {
             let (_, x, y, depth) = at.get(k).copied().unwrap_or((NONE, 0, 0, 0.0));
@@ -489,24 +500,26 @@ impl Shader {
         if self.cached.as_ref().map(|c| c.r) != Some(r) {
             let (d, pos, v) = prims.fetch(r);
             let s = Setup::for_interpolation(pos).expect("a kept primitive has an area");
+            if self.draw.as_ref().map(|s| s.draw) != Some(d) {
+                let draw = &prims.draws[d];
+                let vb = draw.vertices;
+                self.draw = Some(DrawState {
+                    draw: d,
+                    n: vb.varying_count(),
+                    derivatives: draw.shader.uses_derivatives(),
+                    derived: (!vb.derived.is_empty()).then(|| vb.derived.lanes().map(f32x8::new)),
+                });
+            }
             // Varyings in the setup's corner order.
-            let n = prims.draws[d].vertices.stride;
             let v = s.order.map(|o| f32x8::new(v[o]));
-            self.cached = Some(Current {
-                r,
-                draw: d,
-                setup: s,
-                n,
-                v,
-                derivatives: prims.draws[d].shader.uses_derivatives(),
-            });
+            self.cached = Some(Current { r, setup: s, v });
         }
-        let Current {
-            setup: s,
-            v,
+        let Current { setup: s, v, .. } = self.cached.as_ref().unwrap();
+        let DrawState {
+            derived,
             derivatives,
             ..
-        } = self.cached.as_ref().unwrap();
+        } = self.draw.as_ref().unwrap();
         // Edge values at the centre, stepped exactly to the quad's other column and row.
         let edges = s.edges_from(x as i32, y as i32);
         let e = edges.map(|ed| ed.origin);
@@ -514,14 +527,26 @@ impl Shader {
             if x & 1 == 0 { 1 } else { -1 },
             if y & 1 == 0 { 1 } else { -1 },
         );
-        let at = |e: [i64; 3]| {
-            s.weights_from_edges(e).map(|w| {
+        // The varyings where the edge values are `e`, at window coordinates `(fx, fy)`.
+        let at = |e: [i64; 3], fx: f32, fy: f32| {
+            s.weights_and_w_from_edges(e).map(|(w, clip_w)| {
                 // In the scalar order: (w0 v0 + w1 v1) + w2 v2, lane by lane.
-                f32x8::splat(w[0]) * v[0] + f32x8::splat(w[1]) * v[1] + f32x8::splat(w[2]) * v[2]
+                let stored = f32x8::splat(w[0]) * v[0]
+                    + f32x8::splat(w[1]) * v[1]
+                    + f32x8::splat(w[2]) * v[2];
+                match derived {
+                    // Zero in each other's lanes.
+                    Some([cx, cy, c1, off]) => {
+                        let (fx, fy) = (f32x8::splat(fx), f32x8::splat(fy));
+                        stored + ((fx * *cx + fy * *cy + *c1) * f32x8::splat(clip_w) + *off)
+                    }
+                    None => stored,
+                }
             })
         };
+        let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
         // Where the plane does not reach the centre in front of the eye: keep NaN-free.
-        let var = at(e).unwrap_or(f32x8::ZERO);
+        let var = at(e, cx, cy).unwrap_or(f32x8::ZERO);
         if !derivatives {
             // The shader reads none: no neighbouring pixels to interpolate.
             return Interpolated {
@@ -531,12 +556,13 @@ impl Shader {
         }
         // Fine derivatives over the 2x2 quad: the other column (row) of the pair, with the
         // sign of GLSL's value at the odd column (row) minus the even one.
-        let other = |step: fn(&super::setup::Edge) -> i64, sign: i64, g: f32| {
-            let q = [0, 1, 2].map(|k| e[k] + sign * step(&edges[k]));
-            at(q).map_or(f32x8::ZERO, |vq| (vq - var) * f32x8::splat(g * self.scale))
+        let other = |step: fn(&super::setup::Edge) -> i64, (dx, dy): (i64, i64), g: f32| {
+            let q = [0, 1, 2].map(|k| e[k] + (dx + dy) * step(&edges[k]));
+            at(q, cx + dx as f32, cy + dy as f32)
+                .map_or(f32x8::ZERO, |vq| (vq - var) * f32x8::splat(g * self.scale))
         };
-        let ddx = other(|e| e.step_x, sgx, sgx as f32);
-        let ddy = other(|e| e.step_y, sgy, sgy as f32);
+        let ddx = other(|e| e.step_x, (sgx, 0), sgx as f32);
+        let ddy = other(|e| e.step_y, (0, sgy), sgy as f32);
         Interpolated {
             var: var.to_array(),
             ddx: ddx.to_array(),

@@ -310,6 +310,7 @@ mod tests {
             varyings: Vec::new(),
             stride: 0,
             code,
+            ..Default::default()
         }
     }
 

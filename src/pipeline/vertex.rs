@@ -10,13 +10,14 @@
 
 use super::probe::{Probe, Span};
 use crate::lane::Lane;
-use glam::Vec4;
+use glam::{Mat4, Vec4};
 use rayon::prelude::*;
 
 /// Most varyings (floats) a vertex may carry.
 pub const MAX_VARYINGS: usize = 8;
 
-/// Post-transform vertices: positions and `stride` varyings per vertex.
+/// Post-transform vertices: positions, `stride` stored varyings per vertex, and the
+/// [`Derived`] varyings that follow them, rebuilt from each vertex's position when read.
 ///
 /// `pos` holds clip positions as the vertex stage writes them. After [`viewport_transform`],
 /// `code` has one [`outcode`](super::clip::outcode) per vertex and every vertex whose code has
@@ -29,6 +30,104 @@ pub struct VertexBuffer {
     pub varyings: Vec<f32>,
     pub stride: usize,
     pub code: Vec<u8>,
+    /// The viewport `code` and the window-form positions are for, once projected.
+    pub viewport: Option<Viewport>,
+    /// Varyings after the stored ones, as affine functions of the position.
+    pub derived: Derived,
+}
+
+/// Varyings a vertex shader need not store because they are affine functions of the clip
+/// position's x, y and w (a view-space position, a world height under a perspective
+/// projection): each one is `coef . clip + offset`, with no term in clip z.
+///
+/// Shading evaluates them at each pixel from the pixel's window position and `w` (which
+/// interpolation has at hand) instead of interpolating per-vertex values: an affine function
+/// of the position interpolates, perspective-correctly, to the same function of the
+/// interpolated position, so the fragment shader sees what a stored varying would give it,
+/// up to rounding. Storing them cost the ocean 4 of its 7 floats per vertex, 38 MB of memory
+/// written once and mostly never read; clipping need not carry them either.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Derived {
+    /// How many (at most [`Derived::MAX`]).
+    len: usize,
+    /// Row `k`: varying `k`'s coefficients on the clip position.
+    clip: Mat4,
+    /// The constant terms.
+    offset: Vec4,
+    /// The same over window coordinates, placed in the lanes the varyings take after the
+    /// `stride` stored ones (the other lanes zero): varying lane `k` at window `(x, y)` is
+    /// `(x lanes[0][k] + y lanes[1][k] + lanes[2][k]) w + lanes[3][k]` (see
+    /// [`Derived::lanes`]). All zero until the buffer has a viewport.
+    lanes: [[f32; MAX_VARYINGS]; 4],
+}
+
+impl Derived {
+    /// Most varyings one buffer derives.
+    pub const MAX: usize = 4;
+
+    /// Varyings `coef . clip + offset`, in this order.
+    ///
+    /// # Panics
+    /// With more than [`Derived::MAX`] of them, or a coefficient on clip z.
+    pub fn new(rows: &[(Vec4, f32)]) -> Self {
+        assert!(
+            rows.len() <= Self::MAX,
+            "at most {} derived varyings",
+            Self::MAX
+        );
+        assert!(
+            rows.iter().all(|r| r.0.z == 0.0),
+            "derived varyings depend on clip x, y and w only"
+        );
+        let row = |k: usize| rows.get(k).map_or(Vec4::ZERO, |r| r.0);
+        Derived {
+            len: rows.len(),
+            clip: Mat4::from_cols(row(0), row(1), row(2), row(3)).transpose(),
+            offset: Vec4::from_array(std::array::from_fn(|k| rows.get(k).map_or(0.0, |r| r.1))),
+            lanes: [[0.0; MAX_VARYINGS]; 4],
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Prepares [`Derived::lanes`] for viewport `vp` ([`super::setup::to_window`]) and
+    /// `stride` stored varyings.
+    fn set_viewport(&mut self, vp: Viewport, stride: usize) {
+        let (sx, sy) = (2.0 / vp.width as f32, 2.0 / vp.height as f32);
+        // clip = ((x sx - 1) w, (1 - y sy) w, _, w): in terms of (x, y, 1), times w.
+        let to_clip = Mat4::from_cols(
+            Vec4::new(sx, 0.0, 0.0, 0.0),
+            Vec4::new(0.0, -sy, 0.0, 0.0),
+            Vec4::ZERO,
+            Vec4::new(-1.0, 1.0, 0.0, 1.0),
+        );
+        let m = self.clip * to_clip;
+        let cols = [m.x_axis, m.y_axis, m.w_axis, self.offset];
+        for (lane, col) in self.lanes.iter_mut().zip(cols) {
+            *lane = [0.0; MAX_VARYINGS];
+            lane[stride..stride + self.len].copy_from_slice(&col.to_array()[..self.len]);
+        }
+    }
+
+    /// The derived varyings at clip position `p` (lanes past [`Derived::len`] are zero).
+    #[inline(always)]
+    pub fn at_clip(&self, p: Vec4) -> Vec4 {
+        self.clip * p + self.offset
+    }
+
+    /// Window-coordinate coefficients `[x, y, 1, offset]` by varying lane, for a buffer
+    /// with a viewport: the varyings at window `(x, y)` (pixels) where the clip w is `w` are
+    /// `(x c[0] + y c[1] + c[2]) w + c[3]` in the lanes after the stored ones, zero elsewhere.
+    #[inline(always)]
+    pub fn lanes(&self) -> &[[f32; MAX_VARYINGS]; 4] {
+        &self.lanes
+    }
 }
 
 /// The target size the viewport transform maps into.
@@ -75,6 +174,8 @@ impl Viewport {
 /// vertices that have them.
 pub fn viewport_transform(vb: &mut VertexBuffer, width: u32, height: u32) {
     let vp = Viewport { width, height };
+    vb.derived.set_viewport(vp, vb.stride);
+    vb.viewport = Some(vp);
     vb.code = vec![0; vb.pos.len()];
     vb.pos
         .par_chunks_mut(4096)
@@ -106,14 +207,34 @@ impl VertexBuffer {
         }
     }
 
+    /// Vertex `i`'s stored varyings.
     #[inline]
     pub fn varyings(&self, i: usize) -> &[f32] {
         &self.varyings[i * self.stride..(i + 1) * self.stride]
     }
 
-    /// Vertex `i`'s varyings padded with zeros to [`MAX_VARYINGS`]. One fixed-width read and a
-    /// select where the buffer allows it: copying a run-time-length slice went through
-    /// `memmove` and stalled the wide load that followed (15 % of shading's fetch in perf).
+    /// Varyings per vertex as shaders see them: the stored ones, then the derived ones.
+    pub fn varying_count(&self) -> usize {
+        self.stride + self.derived.len()
+    }
+
+    /// Attaches the varyings that follow the stored ones (see [`Derived`]).
+    pub fn with_derived(mut self, derived: Derived) -> Self {
+        assert!(
+            self.stride + derived.len() <= MAX_VARYINGS,
+            "at most {MAX_VARYINGS} varyings"
+        );
+        self.derived = derived;
+        if let Some(vp) = self.viewport {
+            self.derived.set_viewport(vp, self.stride);
+        }
+        self
+    }
+
+    /// Vertex `i`'s stored varyings padded with zeros to [`MAX_VARYINGS`]. One fixed-width
+    /// read and a select where the buffer allows it: copying a run-time-length slice went
+    /// through `memmove` and stalled the wide load that followed (15 % of shading's fetch in
+    /// perf).
     #[inline(always)]
     pub fn varyings_padded(&self, i: usize) -> [f32; MAX_VARYINGS] {
         let start = i * self.stride;
@@ -172,6 +293,8 @@ where
         varyings,
         stride,
         code,
+        viewport,
+        derived: Derived::default(),
     }
 }
 
@@ -260,6 +383,8 @@ where
         varyings,
         stride,
         code,
+        viewport,
+        derived: Derived::default(),
     }
 }
 

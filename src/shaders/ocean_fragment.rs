@@ -463,8 +463,8 @@ fn ocean_fragment_lanes<L: Lane>(u: &OceanFragmentUniforms, frags: &[Fragment], 
         let get = |k: usize| fs.get(k).unwrap_or(&fs[0]);
         let var = |i: usize| gather::<L>(|k| get(k).var[i]);
         let v = VaryingLanes {
-            view_pos: V3::new(var(0), var(1), var(2)),
-            view_normal: V3::new(var(3), var(4), var(5)),
+            view_normal: V3::new(var(0), var(1), var(2)),
+            view_pos: V3::new(var(3), var(4), var(5)),
             wave_height: var(6),
         };
         let dh = V2::new(gather(|k| get(k).ddx[6]), gather(|k| get(k).ddy[6]));

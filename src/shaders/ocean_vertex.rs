@@ -7,8 +7,9 @@
 
 use crate::lane::{sin_cos_poly, Lane, V2, V3};
 use crate::noise::{HashMode, Lattice, LatticeRow, VERTEX_HASH};
+use crate::pipeline::vertex::Derived;
 use crate::scene::Scene;
-use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
+use glam::{DMat3, DVec3, DVec4, Mat3, Mat4, Vec2, Vec3, Vec4};
 
 const TAU: f32 = std::f32::consts::TAU;
 
@@ -159,15 +160,55 @@ pub struct OceanVaryings {
 }
 
 impl OceanVaryings {
+    /// Varyings in slice order: view normal, view position, wave height.
     pub const COUNT: usize = 7;
+    /// Those the vertex stage stores (the normal); the rest follow from the position
+    /// ([`derived_varyings`]).
+    pub const STORED: usize = 3;
 
     pub fn read(v: &[f32]) -> Self {
         OceanVaryings {
-            view_pos: Vec3::new(v[0], v[1], v[2]),
-            view_normal: Vec3::new(v[3], v[4], v[5]),
+            view_normal: Vec3::new(v[0], v[1], v[2]),
+            view_pos: Vec3::new(v[3], v[4], v[5]),
             wave_height: v[6],
         }
     }
+}
+
+/// The varyings after [`OceanVaryings::STORED`] as affine functions of the clip position:
+/// the view position (the inverse of `proj` on the clip x, y and w, which do not depend on
+/// depth under a perspective projection) and the world height (`view`'s inverse on it).
+/// Worked in f64, rounded once.
+pub fn derived_varyings(view: Mat4, proj: Mat4) -> Derived {
+    let p = proj.as_dmat4();
+    // Clip x, y and w are A v + t for the view position v (a scene's camera always has a
+    // perspective projection, where A is invertible).
+    let rows = [0, 1, 3];
+    let a = DMat3::from_cols(
+        p.row(rows[0]).truncate(),
+        p.row(rows[1]).truncate(),
+        p.row(rows[2]).truncate(),
+    )
+    .transpose();
+    let t = DVec3::new(p.row(rows[0]).w, p.row(rows[1]).w, p.row(rows[2]).w);
+    let inv = a.inverse();
+    // v_k = inv.row(k) . ((x, y, w) - t), spread over the clip components the rows name.
+    let view_of = |k: usize| {
+        let r = inv.row(k);
+        let mut coef = DVec4::ZERO;
+        for (j, &row) in rows.iter().enumerate() {
+            coef[row] = r[j];
+        }
+        (coef, -r.dot(t))
+    };
+    let v = [view_of(0), view_of(1), view_of(2)];
+    let world = view.as_dmat4().inverse();
+    let (hy, ty) = (world.row(1).truncate(), world.row(1).w);
+    let height = (
+        v[0].0 * hy.x + v[1].0 * hy.y + v[2].0 * hy.z,
+        v[0].1 * hy.x + v[1].1 * hy.y + v[2].1 * hy.z + ty,
+    );
+    Derived::new(&[v[0], v[1], v[2], height].map(|(c, o)| (c.as_vec4(), o as f32)))
 }
 
 /// The displaced world position and world normal of stage 2.
@@ -260,16 +301,12 @@ pub fn ocean_vertex(
     let (clip, v) = ocean_vertex_lanes(u, rows, p.x, p.y, p.z);
     (
         Vec4::new(clip[0], clip[1], clip[2], clip[3]),
-        OceanVaryings {
-            view_pos: Vec3::new(v[0], v[1], v[2]),
-            view_normal: Vec3::new(v[3], v[4], v[5]),
-            wave_height: v[6],
-        },
+        OceanVaryings::read(&v),
     )
 }
 
 /// ocean.vert `main` for `L::LANES` vertices of one row: clip position and the
-/// [`OceanVaryings`] in their slice order (view position, view normal, wave height).
+/// [`OceanVaryings`] in their slice order (view normal, view position, wave height).
 #[inline(always)]
 pub fn ocean_vertex_lanes<L: Lane>(
     u: &OceanVertexUniforms,
@@ -284,7 +321,7 @@ pub fn ocean_vertex_lanes<L: Lane>(
     let n = mul3(&u.normal_matrix, normal);
     (
         clip,
-        [view_pos.x, view_pos.y, view_pos.z, n.x, n.y, n.z, world.y],
+        [n.x, n.y, n.z, view_pos.x, view_pos.y, view_pos.z, world.y],
     )
 }
 
