@@ -536,9 +536,9 @@ impl Shader {
                     + f32x8::splat(w[2]) * v[2];
                 match derived {
                     // Zero in each other's lanes.
-                    Some([cx, cy, c1, off]) => {
+                    Some([kx, ky, k1, off]) => {
                         let (fx, fy) = (f32x8::splat(fx), f32x8::splat(fy));
-                        stored + ((fx * *cx + fy * *cy + *c1) * f32x8::splat(clip_w) + *off)
+                        stored + ((fx * *kx + fy * *ky + *k1) * f32x8::splat(clip_w) + *off)
                     }
                     None => stored,
                 }
@@ -556,13 +556,16 @@ impl Shader {
         }
         // Fine derivatives over the 2x2 quad: the other column (row) of the pair, with the
         // sign of GLSL's value at the odd column (row) minus the even one.
-        let other = |step: fn(&super::setup::Edge) -> i64, (dx, dy): (i64, i64), g: f32| {
-            let q = [0, 1, 2].map(|k| e[k] + (dx + dy) * step(&edges[k]));
-            at(q, cx + dx as f32, cy + dy as f32)
-                .map_or(f32x8::ZERO, |vq| (vq - var) * f32x8::splat(g * self.scale))
+        let other = |step: fn(&super::setup::Edge) -> i64, (dx, dy): (i64, i64)| {
+            // One of `dx`, `dy` is zero; the other is the step's direction and GLSL's sign.
+            let sign = dx + dy;
+            let q = [0, 1, 2].map(|k| e[k] + sign * step(&edges[k]));
+            at(q, cx + dx as f32, cy + dy as f32).map_or(f32x8::ZERO, |vq| {
+                (vq - var) * f32x8::splat(sign as f32 * self.scale)
+            })
         };
-        let ddx = other(|e| e.step_x, (sgx, 0), sgx as f32);
-        let ddy = other(|e| e.step_y, (0, sgy), sgy as f32);
+        let ddx = other(|e| e.step_x, (sgx, 0));
+        let ddy = other(|e| e.step_y, (0, sgy));
         Interpolated {
             var: var.to_array(),
             ddx: ddx.to_array(),

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 pub const MAX_VARYINGS: usize = 8;
 
 /// Post-transform vertices: positions, `stride` stored varyings per vertex, and the
-/// [`Derived`] varyings that follow them, rebuilt from each vertex's position when read.
+/// [`Derived`] varyings that follow them, which shading evaluates at each pixel.
 ///
 /// `pos` holds clip positions as the vertex stage writes them. After [`viewport_transform`],
 /// `code` has one [`outcode`](super::clip::outcode) per vertex and every vertex whose code has
