@@ -85,6 +85,8 @@ pub struct Geometry {
     pub camera: Camera,
     pub grid: OceanGrid,
     pub clouds: CloudMesh,
+    /// How the clouds are shaded (the vertex stage stores what that shader reads).
+    pub cloud_model: CloudModel,
     /// The lightning bolt's ribbons (positions, triangles); empty without lightning.
     pub bolt: (Vec<Vec3>, Vec<[u32; 3]>),
 }
@@ -125,6 +127,7 @@ impl Geometry {
             camera,
             grid,
             clouds,
+            cloud_model: scene.clouds.model,
             bolt,
         }
     }
@@ -157,7 +160,11 @@ impl Geometry {
         ocean_vertex_stage(&u, &self.grid, viewport, probe)
     }
 
-    /// The clouds' vertex stage; projected into `viewport` if given.
+    /// The clouds' vertex stage; projected into `viewport` if given. The opaque Phong
+    /// clouds store only the normal and derive the view position
+    /// ([`cloud::derived_varyings`](crate::shaders::cloud::derived_varyings)); the blended
+    /// report clouds, which shade several fragments per pixel and read the position's
+    /// derivatives, store both.
     pub fn cloud_vertices(&self, viewport: Option<Viewport>) -> VertexBuffer {
         let u = CloudVertexUniforms {
             view: self.camera.view,
@@ -166,12 +173,20 @@ impl Geometry {
         };
         let clouds = &self.clouds;
         let count = clouds.vertex_count();
-        pipeline::vertex::run(count, CloudVaryings::COUNT, viewport, |i, out| {
+        let stored = match self.cloud_model {
+            CloudModel::Phong => CloudVaryings::NORMAL,
+            CloudModel::Report => CloudVaryings::COUNT,
+        };
+        let vb = pipeline::vertex::run(count, stored, viewport, |i, out| {
             let (p, nrm) = clouds.vertex(i);
             let (clip, v) = cloud_vertex(&u, p, nrm);
             v.write(out);
             Some(clip)
-        })
+        });
+        match self.cloud_model {
+            CloudModel::Phong => vb.with_derived(crate::shaders::cloud::derived_varyings(u.proj)),
+            CloudModel::Report => vb,
+        }
     }
 }
 

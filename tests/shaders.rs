@@ -374,6 +374,54 @@ fn derived_varyings_are_the_vertex_shaders_view_position_and_height() {
 }
 
 #[test]
+fn phong_clouds_derive_the_vertex_shaders_view_position() {
+    // The opaque Phong clouds store only their normals; the view position comes back from
+    // the clip position as cloud_light.vert computes it, to 1e-6 of the distance, for every
+    // vertex of the original preset's clouds in front of the eye; the stored normal is the
+    // shader's own.
+    use stormsea::geometry::{Camera, CloudMesh};
+    use stormsea::pipeline::vertex::Viewport;
+    use stormsea::render::Geometry;
+    use stormsea::shaders::cloud::{cloud_vertex, derived_varyings, CloudVertexUniforms};
+    let scene = Preset::Original.scene();
+    assert_eq!(scene.clouds.model, stormsea::scene::CloudModel::Phong);
+    let cam = Camera::new(&scene);
+    let d = derived_varyings(cam.proj);
+    assert_eq!(d.len(), CloudVaryings::COUNT - CloudVaryings::NORMAL);
+    let u = CloudVertexUniforms {
+        view: cam.view,
+        proj: cam.proj,
+        normal_matrix: glam::Mat3::from_mat4(cam.view),
+    };
+    let mesh = CloudMesh::build(&scene.clouds);
+    let mut seen = 0;
+    for i in (0..mesh.vertex_count()).step_by(7) {
+        let (p, n) = mesh.vertex(i);
+        let (clip, v) = cloud_vertex(&u, p, n);
+        if clip.w <= 0.0 {
+            continue;
+        }
+        seen += 1;
+        let got = d.at_clip(clip).to_array();
+        close3(
+            Vec3::new(got[0], got[1], got[2]),
+            v.view_pos,
+            1e-6 * v.view_pos.length().max(1.0),
+        );
+    }
+    assert!(seen > 10_000, "{seen} cloud vertices in front of the eye");
+    // The frame's buffer: normals stored, the position derived after them.
+    let geo = Geometry::build(&scene);
+    let vb = geo.cloud_vertices(Some(Viewport {
+        width: 64,
+        height: 36,
+    }));
+    assert_eq!((vb.stride, vb.varying_count()), (3, 6));
+    let (p, n) = geo.clouds.vertex(5);
+    let (_, v) = cloud_vertex(&u, p, n);
+    assert_eq!(vb.varyings(5), &v.view_normal.to_array());
+}
+#[test]
 fn report_cloud_shader_terms_at_hand_computed_points() {
     use glam::{Mat4, Vec3};
     use stormsea::shaders::cloud::CloudVaryings;

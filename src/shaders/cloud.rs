@@ -5,8 +5,9 @@
 //! with `R = reflect(-L, N)`. With [`LightSpace::World`] the light position is used
 //! untransformed against view-space fragments, the shipped code's bug.
 
-use super::{gather, TermsOff};
+use super::{gather, view_position_rows, TermsOff};
 use crate::lane::{pow, Lane, V3};
+use crate::pipeline::vertex::Derived;
 use crate::pipeline::{Fragment, FragmentShader};
 use crate::scene::{LightSpace, Scene};
 use glam::{Mat3, Mat4, Vec3, Vec4};
@@ -26,19 +27,34 @@ pub struct CloudVaryings {
 }
 
 impl CloudVaryings {
+    /// Varyings in slice order: view normal, view position.
     pub const COUNT: usize = 6;
+    /// Those a vertex buffer stores when it derives the view position from the clip position
+    /// ([`derived_varyings`]): the normal.
+    pub const NORMAL: usize = 3;
 
+    /// The first `out.len()` varyings in slice order ([`Self::COUNT`] or [`Self::NORMAL`]).
     pub fn write(&self, out: &mut [f32]) {
-        out[..3].copy_from_slice(&self.view_pos.to_array());
-        out[3..6].copy_from_slice(&self.view_normal.to_array());
+        let all = [self.view_normal.to_array(), self.view_pos.to_array()];
+        for (o, v) in out.iter_mut().zip(all.as_flattened()) {
+            *o = *v;
+        }
     }
 
     pub fn read(v: &[f32]) -> Self {
         CloudVaryings {
-            view_pos: Vec3::new(v[0], v[1], v[2]),
-            view_normal: Vec3::new(v[3], v[4], v[5]),
+            view_normal: Vec3::new(v[0], v[1], v[2]),
+            view_pos: Vec3::new(v[3], v[4], v[5]),
         }
     }
+}
+
+/// The varyings after [`CloudVaryings::NORMAL`] as affine functions of the clip position:
+/// the view position ([`view_position_rows`]), rounded once from f64. For the opaque Phong
+/// clouds, which shade each pixel once and read no derivatives, evaluating the position per
+/// pixel costs less than storing it per vertex.
+pub fn derived_varyings(proj: Mat4) -> Derived {
+    Derived::new(&view_position_rows(proj).map(|(c, o)| (c.as_vec4(), o as f32)))
 }
 
 /// cloud_light.vert `main`.
@@ -167,8 +183,8 @@ fn cloud_many_lanes<L: Lane>(u: &CloudFragmentUniforms, frags: &[Fragment], out:
         let var = |i: usize| gather::<L>(|k| fs.get(k).unwrap_or(&fs[0]).var[i]);
         let rgb = cloud_fragment_lanes(
             u,
-            V3::new(var(0), var(1), var(2)),
             V3::new(var(3), var(4), var(5)),
+            V3::new(var(0), var(1), var(2)),
         );
         for (k, o) in os.iter_mut().enumerate() {
             *o = rgb.lane(k);

@@ -310,10 +310,10 @@ fn report_many_lanes<L: Lane>(
         let tb = gather::<L>(|k| turb[k0 + pick(k)]);
         let t = terms_lanes(
             u,
-            V3::new(var(0), var(1), var(2)),
             V3::new(var(3), var(4), var(5)),
-            V3::new(ddx(0), ddx(1), ddx(2)),
-            V3::new(ddy(0), ddy(1), ddy(2)),
+            V3::new(var(0), var(1), var(2)),
+            V3::new(ddx(3), ddx(4), ddx(5)),
+            V3::new(ddy(3), ddy(4), ddy(5)),
             tb,
         );
         let glow = if u.flash.is_some() {
@@ -351,7 +351,7 @@ impl FragmentShader for CloudReportUniforms {
 
     fn shade_rgba(&self, f: &Fragment) -> Vec4 {
         let v = CloudVaryings::read(f.var);
-        let t = cloud_report_terms(self, &v, d3(f.ddx), d3(f.ddy));
+        let t = cloud_report_terms(self, &v, pos(f.ddx), pos(f.ddy));
         cloud_report_fragment(self, &t)
     }
 
@@ -360,8 +360,7 @@ impl FragmentShader for CloudReportUniforms {
         let mut world = [Vec3::ZERO; BATCH];
         let mut turb = [0.5; BATCH];
         for (w, f) in world.iter_mut().zip(frags) {
-            // The view position is the first three varyings.
-            *w = self.inv_view.transform_point3(d3(f.var));
+            *w = self.inv_view.transform_point3(pos(f.var));
         }
         if self.off.on(TURBULENCE) {
             let p = world.map(|w| w * self.noise_scale);
@@ -371,7 +370,7 @@ impl FragmentShader for CloudReportUniforms {
     }
 }
 
-/// The first three values of a varying (or derivative) list as a vector.
-fn d3(a: &[f32]) -> Vec3 {
-    Vec3::new(a[0], a[1], a[2])
+/// The view position in a varying (or derivative) list, [`CloudVaryings`] order.
+fn pos(a: &[f32]) -> Vec3 {
+    Vec3::new(a[3], a[4], a[5])
 }

@@ -10,7 +10,7 @@ pub mod ocean_vertex;
 
 pub(crate) use crate::lane::gather;
 use crate::lane::Lane;
-use glam::Vec3;
+use glam::{DMat3, DVec3, DVec4, Mat4, Vec3};
 
 /// Terms of a shader switched off, one bit each (the shader's `TERMS` list names them). The
 /// profiler prices a term by shading with it off; a term that is off costs nothing and
@@ -60,4 +60,33 @@ pub fn smoothstep<L: Lane>(e0: f32, e1: f32, x: L) -> L {
 #[inline]
 pub fn reflect(i: Vec3, n: Vec3) -> Vec3 {
     i - 2.0 * n.dot(i) * n
+}
+
+/// The view position as affine functions of the clip position, one `(coefficients, offset)`
+/// row per component: the inverse of `proj` on the clip x, y and w, which do not depend on
+/// depth under a perspective projection (so the clip z coefficients are zero). In f64, for
+/// vertex buffers that derive the view position instead of storing it
+/// ([`Derived`](crate::pipeline::vertex::Derived)).
+pub fn view_position_rows(proj: Mat4) -> [(DVec4, f64); 3] {
+    let p = proj.as_dmat4();
+    // Clip x, y and w are A v + t for the view position v (a scene's camera always has a
+    // perspective projection, where A is invertible).
+    let rows = [0, 1, 3];
+    let a = DMat3::from_cols(
+        p.row(rows[0]).truncate(),
+        p.row(rows[1]).truncate(),
+        p.row(rows[2]).truncate(),
+    )
+    .transpose();
+    let t = DVec3::new(p.row(rows[0]).w, p.row(rows[1]).w, p.row(rows[2]).w);
+    let inv = a.inverse();
+    // v_k = inv.row(k) . ((x, y, w) - t), spread over the clip components the rows name.
+    std::array::from_fn(|k| {
+        let r = inv.row(k);
+        let mut coef = DVec4::ZERO;
+        for (j, &row) in rows.iter().enumerate() {
+            coef[row] = r[j];
+        }
+        (coef, -r.dot(t))
+    })
 }

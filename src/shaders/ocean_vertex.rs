@@ -5,11 +5,12 @@
 //! Every `smoothNoise` call site gets its own [`Lattice`] over the range the grid can reach,
 //! which returns the same bits as hashing directly but costs no `sin`.
 
+use super::view_position_rows;
 use crate::lane::{sin_cos_poly, Lane, V2, V3};
 use crate::noise::{HashMode, Lattice, LatticeRow, VERTEX_HASH};
 use crate::pipeline::vertex::Derived;
 use crate::scene::Scene;
-use glam::{DMat3, DVec3, DVec4, Mat3, Mat4, Vec2, Vec3, Vec4};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
 const TAU: f32 = std::f32::consts::TAU;
 
@@ -176,32 +177,10 @@ impl OceanVaryings {
 }
 
 /// The varyings after [`OceanVaryings::STORED`] as affine functions of the clip position:
-/// the view position (the inverse of `proj` on the clip x, y and w, which do not depend on
-/// depth under a perspective projection) and the world height (`view`'s inverse on it).
-/// Worked in f64, rounded once.
+/// the view position ([`view_position_rows`]) and the world height (`view`'s inverse on
+/// it). Worked in f64, rounded once.
 pub fn derived_varyings(view: Mat4, proj: Mat4) -> Derived {
-    let p = proj.as_dmat4();
-    // Clip x, y and w are A v + t for the view position v (a scene's camera always has a
-    // perspective projection, where A is invertible).
-    let rows = [0, 1, 3];
-    let a = DMat3::from_cols(
-        p.row(rows[0]).truncate(),
-        p.row(rows[1]).truncate(),
-        p.row(rows[2]).truncate(),
-    )
-    .transpose();
-    let t = DVec3::new(p.row(rows[0]).w, p.row(rows[1]).w, p.row(rows[2]).w);
-    let inv = a.inverse();
-    // v_k = inv.row(k) . ((x, y, w) - t), spread over the clip components the rows name.
-    let view_of = |k: usize| {
-        let r = inv.row(k);
-        let mut coef = DVec4::ZERO;
-        for (j, &row) in rows.iter().enumerate() {
-            coef[row] = r[j];
-        }
-        (coef, -r.dot(t))
-    };
-    let v = [view_of(0), view_of(1), view_of(2)];
+    let v = view_position_rows(proj);
     let world = view.as_dmat4().inverse();
     let (hy, ty) = (world.row(1).truncate(), world.row(1).w);
     let height = (
