@@ -206,6 +206,21 @@ pub fn sample_x(px: i32) -> i64 {
 }
 
 impl Setup {
+    /// No triangle (zero area, empty bounds): a placeholder for caches that hold none yet.
+    pub const EMPTY: Setup = Setup {
+        x: [0; 3],
+        y: [0; 3],
+        z: [0.0; 3],
+        inv_w: [0.0; 3],
+        order: [0, 1, 2],
+        area: 0,
+        min_edge: [0; 3],
+        min_x: 0,
+        min_y: 0,
+        max_x: -1,
+        max_y: -1,
+    };
+
     /// Sets up a triangle from window positions ([`to_window`]: pixel x and y, window depth,
     /// `1/w`), all in front of the eye and inside the guard band, for one sample per pixel
     /// at its centre.

@@ -16,7 +16,9 @@ use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 use wide::f32x8;
 
-/// The primitive last shaded, kept while consecutive pixels share it.
+/// The primitive last shaded, kept while consecutive pixels share it ([`NONE`] before any;
+/// updated in place: building a new one and moving it in went through the stack with
+/// overlapping stores and loads, which stalled store forwarding on every new primitive).
 struct Current {
     r: PrimRef,
     setup: Setup,
@@ -429,7 +431,7 @@ fn run_batch(
 
 /// Runs fragment shaders, keeping the last primitive's setup while pixels share it.
 pub(super) struct Shader {
-    cached: Option<Current>,
+    cached: Current,
     draw: Option<DrawState>,
     pub(super) invocations: u64,
     /// Factor on derivatives ([`Target::derivative_scale`](super::Target)).
@@ -439,7 +441,11 @@ pub(super) struct Shader {
 impl Shader {
     pub(super) fn new(derivative_scale: f32) -> Self {
         Shader {
-            cached: None,
+            cached: Current {
+                r: NONE,
+                setup: Setup::EMPTY,
+                v: [f32x8::ZERO; 3],
+            },
             draw: None,
             invocations: 0,
             scale: derivative_scale,
@@ -448,10 +454,8 @@ impl Shader {
 
     /// Area in pixels of the primitive shaded last (0 before any).
     pub(super) fn area(&self) -> f32 {
-        self.cached.as_ref().map_or(0.0, |c| {
-            let one = super::setup::ONE as f64;
-            (c.setup.area as f64 / (2.0 * one * one)) as f32
-        })
+        let one = super::setup::ONE as f64;
+        (self.cached.setup.area as f64 / (2.0 * one * one)) as f32
     }
 
     /// The colours and alphas of up to [`BATCH`] fragments `(r, x, y, depth)` of one draw,
@@ -497,9 +501,10 @@ impl Shader {
     #[inline]
     fn interpolate(&mut self, prims: &Prims<'_>, r: PrimRef, x: u32, y: u32) -> Interpolated {
         self.invocations += 1;
-        if self.cached.as_ref().map(|c| c.r) != Some(r) {
+        if self.cached.r != r {
             let (d, pos, v) = prims.fetch(r);
-            let s = Setup::for_interpolation(pos).expect("a kept primitive has an area");
+            let c = &mut self.cached;
+            c.setup = Setup::for_interpolation(pos).expect("a kept primitive has an area");
             if self.draw.as_ref().map(|s| s.draw) != Some(d) {
                 let draw = &prims.draws[d];
                 let vb = draw.vertices;
@@ -511,10 +516,11 @@ impl Shader {
                 });
             }
             // Varyings in the setup's corner order.
-            let v = s.order.map(|o| f32x8::new(v[o]));
-            self.cached = Some(Current { r, setup: s, v });
+            let order = c.setup.order;
+            c.v = order.map(|o| f32x8::new(v[o]));
+            c.r = r;
         }
-        let Current { setup: s, v, .. } = self.cached.as_ref().unwrap();
+        let Current { setup: s, v, .. } = &self.cached;
         let DrawState {
             derived,
             derivatives,
