@@ -289,7 +289,6 @@ fn shade_span(
     only: Only,
     mut maps: Option<(&mut [f32], &mut [u8])>,
 ) -> (u64, u64, u64) {
-    let width = vis.width as usize;
     let n = vis.samples();
     let per = store.per_pixel(n);
     let pixels = out.len() / per;
@@ -304,32 +303,14 @@ fn shade_span(
     jobs.clear();
     slot.clear();
     // Which primitive each sample shows: one job per primitive among a pixel's samples.
-    for k in 0..pixels {
-        let pixel = y as usize * width + x0 as usize + k;
-        let mut cells = [(0f32, NONE); 16];
-        for (j, c) in cells[..n].iter_mut().enumerate() {
-            *c = vis.get(pixel * n + j);
-        }
-        let base = slot.len();
-        for j in 0..n {
-            let (depth, r) = cells[j];
-            let s = if let Some(i) = cells[..j].iter().position(|c| c.1 == r) {
-                slot[base + i] // this primitive is shaded already
-            } else if only != Only::All && !only.wants(prims, r) {
-                BLACK
-            } else if r == NONE {
-                BACKGROUND
-            } else {
-                jobs.push(Job {
-                    k: k as u32,
-                    draw: prims.draw_of(r) as u32,
-                    r,
-                    depth,
-                });
-                (jobs.len() - 1) as u16
-            };
-            slot.push(s);
-        }
+    let args = (prims, vis, y, x0, pixels, only);
+    match n {
+        1 => find_jobs::<1>(args, jobs, slot),
+        2 => find_jobs::<2>(args, jobs, slot),
+        4 => find_jobs::<4>(args, jobs, slot),
+        8 => find_jobs::<8>(args, jobs, slot),
+        16 => find_jobs::<16>(args, jobs, slot),
+        _ => unreachable!("{n} samples per pixel (the patterns hold 1, 2, 4, 8 or 16)"),
     }
     // The shader runs, draw by draw, in batches.
     color.clear();
@@ -397,6 +378,42 @@ fn shade_span(
         covered += any as u64;
     }
     (covered, sh.invocations - before, bg)
+}
+
+/// The shader runs that pixels `x0..x0 + pixels` of row `y` need, `N` samples each (the
+/// count known at compile time: one sample needs no search for a primitive seen already),
+/// into `jobs`, and per sample the job (or [`BACKGROUND`], [`BLACK`]) it takes, into `slot`.
+#[inline(always)]
+fn find_jobs<const N: usize>(
+    (prims, vis, y, x0, pixels, only): (&Prims<'_>, &VisBuffer, u32, u32, usize, Only),
+    jobs: &mut Vec<Job>,
+    slot: &mut Vec<u16>,
+) {
+    let width = vis.width as usize;
+    for k in 0..pixels {
+        let pixel = y as usize * width + x0 as usize + k;
+        let cells: [(f32, PrimRef); N] = std::array::from_fn(|j| vis.get(pixel * N + j));
+        let base = slot.len();
+        for j in 0..N {
+            let (depth, r) = cells[j];
+            let s = if let Some(i) = cells[..j].iter().position(|c| c.1 == r) {
+                slot[base + i] // this primitive is shaded already
+            } else if only != Only::All && !only.wants(prims, r) {
+                BLACK
+            } else if r == NONE {
+                BACKGROUND
+            } else {
+                jobs.push(Job {
+                    k: k as u32,
+                    draw: prims.draw_of(r) as u32,
+                    r,
+                    depth,
+                });
+                (jobs.len() - 1) as u16
+            };
+            slot.push(s);
+        }
+    }
 }
 
 /// Shades the jobs `batch` (of one draw) of a span of row `y` from `x0`, storing each
