@@ -4,7 +4,7 @@
 use crate::geometry::{lightning, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
 use crate::lane::{gather, Lane};
 use crate::output::{heatmap, wireframe, HeatKind, WireLayer};
-use crate::pipeline::vertex::{RowOut, Viewport};
+use crate::pipeline::vertex::{Derived, RowOut, Viewport};
 use crate::pipeline::VertexBuffer;
 use crate::pipeline::{self, timed, Counters, Draw, Probe, StageTimes};
 use crate::scene::{CloudModel, Scene};
@@ -173,20 +173,20 @@ impl Geometry {
         };
         let clouds = &self.clouds;
         let count = clouds.vertex_count();
-        let stored = match self.cloud_model {
-            CloudModel::Phong => CloudVaryings::NORMAL,
-            CloudModel::Report => CloudVaryings::COUNT,
+        let (stored, derived) = match self.cloud_model {
+            CloudModel::Phong => (
+                CloudVaryings::NORMAL,
+                crate::shaders::cloud::derived_varyings(u.proj),
+            ),
+            CloudModel::Report => (CloudVaryings::COUNT, Derived::default()),
         };
-        let vb = pipeline::vertex::run(count, stored, viewport, |i, out| {
+        pipeline::vertex::run(count, stored, viewport, |i, out| {
             let (p, nrm) = clouds.vertex(i);
             let (clip, v) = cloud_vertex(&u, p, nrm);
             v.write(out);
             Some(clip)
-        });
-        match self.cloud_model {
-            CloudModel::Phong => vb.with_derived(crate::shaders::cloud::derived_varyings(u.proj)),
-            CloudModel::Report => vb,
-        }
+        })
+        .with_derived(derived)
     }
 }
 
