@@ -414,14 +414,8 @@ impl Setup {
     /// (unbiased) edge values there ([`Setup::edge_at`]; exact integers, so neighbouring
     /// centres are found by stepping them). The centre need not be covered: derivatives
     /// evaluate neighbouring pixels, as helper invocations do. `None` where the triangle's
-    /// plane does not reach that point in front of the eye.
-    #[inline(always)]
-    pub fn weights_from_edges(&self, e: [i64; 3]) -> Option<[f32; 3]> {
-        self.weights_and_w_from_edges(e).map(|(w, _)| w)
-    }
-
-    /// [`Setup::weights_from_edges`] and the clip `w` of the triangle's plane at that point
-    /// (from its linearly interpolated `1/w`).
+    /// plane does not reach that point in front of the eye. Beside them, the clip `w` of the
+    /// triangle's plane there (from its linearly interpolated `1/w`).
     #[inline(always)]
     pub fn weights_and_w_from_edges(&self, e: [i64; 3]) -> Option<([f32; 3], f32)> {
         // Below 2^53 in magnitude (guard-band coordinates), so exact in f64.
