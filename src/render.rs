@@ -92,7 +92,8 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    /// Culling blocks, stage 1 on the vertices they keep, and the cloud spheres.
+    /// Culling blocks, the grid rows they keep (with stage 1, which the vertex stage runs
+    /// row by row), and the cloud spheres.
     pub fn build(scene: &Scene) -> Self {
         Self::build_with(scene, Culling::On)
     }
@@ -374,13 +375,12 @@ impl Prepared {
         let (width, height) = (scene.frame.width, scene.frame.height);
         let mut times = StageTimes::default();
         let vp = viewport.then_some(Viewport { width, height });
-        let mut geo = timed(&mut times, "geometry", || {
+        let geo = timed(&mut times, "geometry", || {
             Geometry::build_with(scene, culling)
         });
         let ocean = timed(&mut times, "vertex:ocean", || {
             geo.ocean_vertices_probed(scene, vp, probe)
         });
-        geo.grid.release_heights();
         let (clouds, bolt) = timed(&mut times, "vertex:clouds", || {
             (geo.cloud_vertices(vp), geo.bolt_vertices(vp))
         });
@@ -521,8 +521,16 @@ fn ocean_vertex_stage(
         &lens,
         OceanVaryings::STORED,
         viewport,
-        RowNoise::default,
-        |rows, z, out| vertex_row(u, grid, rows, z, out),
+        Default::default,
+        |(rows, heights): &mut (RowNoise, Vec<f32>), z, out| {
+            // Stage 1 of the row, then ocean.vert over it: the heights stay in this
+            // worker's cache instead of a frame-sized buffer.
+            if let Some(span) = grid.spans.get(z) {
+                heights.resize(span.len(), 0.0);
+                grid.row_heights(z, heights);
+            }
+            vertex_row(u, grid, rows, heights, z, out)
+        },
         probe,
     )
     .with_derived(derived_varyings(u.view, u.proj))
@@ -530,11 +538,13 @@ fn ocean_vertex_stage(
 
 crate::lane::simd_kernel_avx512! {
     /// The ocean vertex shader over stored row `z` of the grid (`z` past the last row: the
-    /// sentinel), eight vertices at a time, projected in lanes too where `out` has a viewport.
+    /// sentinel) with its stage-1 `heights`, eight vertices at a time, projected in lanes too
+    /// where `out` has a viewport.
     fn vertex_row(
         u: &OceanVertexUniforms,
         grid: &OceanGrid,
         rows: &mut RowNoise,
+        heights: &[f32],
         z: usize,
         out: RowOut<'_>,
     ) => vertex_row_lanes
@@ -545,6 +555,7 @@ fn vertex_row_lanes<L: Lane>(
     u: &OceanVertexUniforms,
     grid: &OceanGrid,
     rows: &mut RowNoise,
+    heights: &[f32],
     z: usize,
     out: RowOut<'_>,
 ) {
@@ -559,12 +570,11 @@ fn vertex_row_lanes<L: Lane>(
     let stride = OceanVaryings::STORED;
     let n = out.pos.len();
     let last = n.saturating_sub(1);
-    let base = span.offset as usize;
     for k0 in (0..n).step_by(L::LANES) {
         let count = L::LANES.min(n - k0);
         let k = |j: usize| (k0 + j).min(last);
         let xs = gather::<L>(|j| grid.coord(span.lo + k(j) as u32));
-        let ys = gather::<L>(|j| grid.heights[base + k(j)]);
+        let ys = gather::<L>(|j| heights[k(j)]);
         let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.coord(z as u32));
         let (c, code) = match out.viewport {
             Some(vp) => {

@@ -1,5 +1,6 @@
-//! Geometry: what the vertex stage consumes. The camera, the ocean grid with its stage-1
-//! heights and culling blocks, and the cloud spheres; all built from a [`Scene`](crate::Scene).
+//! Geometry: what the vertex stage consumes. The camera, the ocean grid with its culling
+//! blocks and stage 1 (heights computed row by row where they are read), and the cloud
+//! spheres; all built from a [`Scene`](crate::Scene).
 
 pub mod blocks;
 pub mod camera;

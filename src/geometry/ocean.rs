@@ -27,6 +27,10 @@ pub fn grid_coord(n: u32, l: f32, i: u32) -> f32 {
     (i as f32 - (n / 2) as f32) * l / n as f32
 }
 
+fn coords(n: u32, l: f32) -> Vec<f32> {
+    (0..n).map(|i| grid_coord(n, l, i)).collect()
+}
+
 /// The stored columns `lo..hi` of one row, at `offset..offset + (hi - lo)` in vertex buffers.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RowSpan {
@@ -45,16 +49,19 @@ impl RowSpan {
     }
 }
 
-/// The grid with its stage-1 heights on the stored vertices.
+/// The grid: which vertices are stored, and the stage-1 displacement that gives their
+/// heights. Heights are computed row by row where they are read ([`OceanGrid::row_heights`]):
+/// the vertex stage does so in its own rows, so no buffer of them is written and read back.
 #[derive(Clone, Debug)]
 pub struct OceanGrid {
     pub n: u32,
     pub l: f32,
     /// One span per row.
     pub spans: Vec<RowSpan>,
-    /// Stage-1 height of each stored vertex, in buffer order (sentinel excluded). Empty
-    /// once the vertex stage has consumed it (see [`OceanGrid::release_heights`]).
-    pub heights: Vec<f32>,
+    /// Rest coordinate of each column (and row): [`grid_coord`], tabulated for the kernels.
+    coords: Vec<f32>,
+    /// Stage 1 of the scene; `None` for a flat grid (heights 0).
+    stage1: Option<Stage1>,
     /// Number of stored vertices.
     stored: u32,
 }
@@ -73,7 +80,8 @@ impl OceanGrid {
             n,
             l,
             spans,
-            heights: vec![0.0; n as usize * n as usize],
+            coords: coords(n, l),
+            stage1: None,
             stored: n * n,
         }
     }
@@ -93,10 +101,31 @@ impl OceanGrid {
         self.stored
     }
 
-    /// Frees the stage-1 heights (the vertex stage's input) once they are no longer needed;
-    /// indices and spans stay valid.
-    pub fn release_heights(&mut self) {
-        self.heights = Vec::new();
+    /// Stage-1 heights of stored row `z`'s vertices, in buffer order: `out` must hold
+    /// `spans[z].len()` values.
+    pub fn row_heights(&self, z: usize, out: &mut [f32]) {
+        let span = self.spans[z];
+        assert_eq!(
+            out.len(),
+            span.len(),
+            "row {z}: one height per stored vertex"
+        );
+        match &self.stage1 {
+            Some(stage1) if !span.is_empty() => {
+                stage1_row(stage1, &self.coords, span, self.coords[z], out)
+            }
+            _ => out.fill(0.0),
+        }
+    }
+
+    /// Every stored vertex's stage-1 height, in buffer order (sentinel excluded).
+    pub fn heights(&self) -> Vec<f32> {
+        let mut out = vec![0.0; self.stored_count()];
+        let rows = split_by_lens(&mut out, self.spans.iter().map(RowSpan::len));
+        rows.into_par_iter()
+            .enumerate()
+            .for_each(|(z, row)| self.row_heights(z, row));
+        out
     }
 
     /// Number of triangles (`2 (n-1)^2`).
@@ -108,7 +137,7 @@ impl OceanGrid {
     /// Rest-grid x (or z) coordinate of column (or row) `i`.
     #[inline]
     pub fn coord(&self, i: u32) -> f32 {
-        grid_coord(self.n, self.l, i)
+        self.coords[i as usize]
     }
 
     /// Buffer index of vertex `(x, z)`: its place in its row's span, or the sentinel.
@@ -218,7 +247,7 @@ impl OceanGrid {
     }
 
     /// Builds the grid, storing in each row the hull of the columns `(x, z)` that `needed`
-    /// accepts, and applies stage 1 to them.
+    /// accepts, with the scene's stage 1 for their heights.
     pub fn build_where(scene: &Scene, needed: impl Fn(u32, u32) -> bool + Sync) -> Self {
         let n = scene.ocean.n;
         let l = scene.ocean.l;
@@ -235,26 +264,20 @@ impl OceanGrid {
             spans.push(RowSpan { lo, hi, offset });
             offset += hi - lo;
         }
-        let mut grid = OceanGrid {
+        OceanGrid {
             n,
             l,
             spans,
-            heights: vec![0.0; offset as usize],
+            coords: coords(n, l),
+            stage1: Some(Stage1::new(scene)),
             stored: offset,
-        };
-        let stage1 = Stage1::new(scene);
-        let coords: Vec<f32> = (0..n).map(|i| grid.coord(i)).collect();
-        let spans = &grid.spans;
-        let rows = split_by_lens(&mut grid.heights, spans.iter().map(RowSpan::len));
-        rows.into_par_iter()
-            .enumerate()
-            .for_each(|(z, row)| stage1_row(&stage1, &coords, spans[z], coords[z], row));
-        grid
+        }
     }
 }
 
 crate::lane::simd_kernel! {
-    /// Stage-1 heights of one stored row (`coords`: rest coordinate per column).
+    /// Stage-1 heights of one stored row of an `n`-vertex grid of side `l` (`z`: the row's
+    /// rest coordinate).
     fn stage1_row(stage1: &Stage1, coords: &[f32], span: RowSpan, z: f32, row: &mut [f32])
         => stage1_row_lanes
 }
@@ -283,6 +306,7 @@ fn stage1_row_lanes<L: Lane>(
 }
 
 /// Stage 1 of SCENE.md ("Displacement, stage 1"), with the per-wave constants hoisted.
+#[derive(Clone, Debug)]
 pub struct Stage1 {
     t: f32,
     chop: f32,
@@ -397,7 +421,8 @@ mod tests {
                 n,
                 l: 10.0,
                 spans,
-                heights: vec![0.0; offset as usize],
+                coords: coords(n, 10.0),
+                stage1: None,
                 stored: offset,
             };
             let total = grid.triangle_count();

@@ -124,12 +124,13 @@ fn bytes_u32(v: &[u32]) -> Vec<u8> {
 /// The ocean's stage-1 vertices (stored spans) and the triangles the CPU renderer keeps
 /// (those touching a culled vertex are dropped, as the CPU culls them).
 fn ocean_buffers(grid: &OceanGrid) -> (Vec<f32>, Vec<u32>) {
+    let heights = grid.heights();
     let mut pos = Vec::with_capacity(grid.stored_count() * 3);
     for (z, span) in grid.spans.iter().enumerate() {
         for (k, x) in (span.lo..span.hi).enumerate() {
             pos.extend_from_slice(&[
                 grid.coord(x),
-                grid.heights[span.offset as usize + k],
+                heights[span.offset as usize + k],
                 grid.coord(z as u32),
             ]);
         }
@@ -171,9 +172,8 @@ pub fn render(scene: &Scene) -> Result<GpuFrame, Error> {
     }
     let mut times = Vec::new();
     let t = Instant::now();
-    let mut geo = Geometry::build(scene);
+    let geo = Geometry::build(scene);
     let (ocean_pos, ocean_idx) = ocean_buffers(&geo.grid);
-    geo.grid.release_heights();
     let clouds = &geo.clouds;
     let mut cloud_vtx = Vec::with_capacity(clouds.vertex_count() * 6);
     for i in 0..clouds.vertex_count() {
