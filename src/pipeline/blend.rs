@@ -22,7 +22,9 @@
 use super::clip::{classify, Clipped};
 use super::draw::{triangle_ref, Blend, ClippedTri, PrimRef, Prims, BATCH};
 use super::probe::{classify_output, Probe, Span};
-use super::raster::{fan_pieces, for_each_pixel, set_up, SampleDeltas, VisBuffer, TILE_BITS};
+use super::raster::{
+    by_sample_count, fan_pieces, for_each_pixel, set_up, SampleDeltas, VisBuffer, TILE_BITS,
+};
 use super::resolve::to_unorm8;
 use super::setup::Setup;
 use super::shade::Shader;
@@ -62,7 +64,10 @@ pub fn blend(
         let t = std::time::Instant::now();
         let mut sh = Shader::new(derivative_scale);
         let y0 = b as u32 * BAND;
-        let k = blend_band(prims, vis, &mut sh, y0, band, list, maps);
+        let k = by_sample_count!(
+            vis.samples(),
+            blend_band(prims, vis, &mut sh, y0, band, list, maps)
+        );
         let y1 = y0 + (band.len() / (width * n)) as u32;
         let span = probe
             .trace
@@ -265,8 +270,8 @@ impl Pending {
 const OPAQUE_ENOUGH: f32 = 1.0 / 1024.0;
 
 /// One band: its triangles front to back (reverse submission), each sample depth-tested
-/// against the opaque depth.
-fn blend_band(
+/// against the opaque depth; `N` samples per pixel.
+fn blend_band<const N: usize>(
     prims: &Prims<'_>,
     vis: &VisBuffer,
     sh: &mut Shader,
@@ -276,7 +281,7 @@ fn blend_band(
     mut maps: Option<BlendMaps<'_>>,
 ) -> Counters {
     let mut c = Counters::default();
-    let n = vis.samples();
+    let n = N;
     let width = vis.width as usize;
     let y1 = (y0 + BAND).min(vis.height) as i32 - 1;
     // Per sample of the band: accumulated colour and transmittance.
@@ -301,7 +306,7 @@ fn blend_band(
         let (_, pos, _) = prims.fetch(r);
         let s = Setup::with_samples(pos, vis.width, vis.height, &vis.pattern)
             .expect("a binned primitive sets up");
-        let deltas = SampleDeltas::new(&s, &vis.pattern);
+        let deltas = SampleDeltas::<N>::new(&s, &vis.pattern);
         let (ra, rb) = (s.min_y.max(y0 as i32), s.max_y.min(y1));
         if ra > rb {
             continue;

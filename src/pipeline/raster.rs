@@ -525,7 +525,10 @@ fn raster_setup<const COUNT: bool, const RASTER: bool>(
     if vis.samples() == 1 {
         rasterize::<COUNT>(vis, s, r, c, dirty, hidden);
     } else {
-        rasterize_samples::<COUNT>(vis, s, r, c, dirty, hidden);
+        by_sample_count!(
+            vis.samples(),
+            rasterize_samples::<COUNT>(vis, s, r, c, dirty, hidden)
+        );
     }
 }
 
@@ -605,36 +608,55 @@ fn step(e: &mut [i64; 3], edges: &[Edge; 3], along: fn(&Edge) -> i64) {
     }
 }
 
-/// A triangle's edge offsets from a pixel's centre to each of its samples, and the bound
+/// A triangle's edge offsets from a pixel's centre to each of its `N` samples, and the bound
 /// each centre edge value must reach for some sample to be inside (pixels that miss it
-/// hold no covered sample).
-pub(super) struct SampleDeltas {
-    delta: [[i64; 3]; 16],
-    n: usize,
+/// hold no covered sample). `N` is the pattern's count, known at compile time so that the
+/// per-sample loops unroll ([`by_sample_count!`] picks it).
+pub(super) struct SampleDeltas<const N: usize> {
+    delta: [[i64; 3]; N],
     pub reach: [i64; 3],
 }
 
-impl SampleDeltas {
-    #[inline]
+impl<const N: usize> SampleDeltas<N> {
+    /// # Panics
+    /// If `pattern` does not have `N` samples.
+    #[inline(always)]
     pub(super) fn new(s: &Setup, pattern: &SamplePattern) -> Self {
-        let n = pattern.count();
-        let mut delta = [[0i64; 3]; 16];
-        for (d, &o) in delta.iter_mut().zip(&pattern.offsets) {
-            *d = [0, 1, 2].map(|k| s.sample_delta(k, o));
-        }
-        let reach =
-            [0, 1, 2].map(|k| s.min_edge[k] - delta[..n].iter().map(|d| d[k]).max().unwrap());
-        SampleDeltas { delta, n, reach }
+        let offsets: &[(i64, i64); N] = pattern.offsets[..]
+            .try_into()
+            .expect("the pattern has N samples");
+        let delta = offsets.map(|o| [0, 1, 2].map(|k| s.sample_delta(k, o)));
+        let reach = [0, 1, 2].map(|k| {
+            let most = delta.iter().map(|d| d[k]).max().unwrap_or(0);
+            s.min_edge[k] - most
+        });
+        SampleDeltas { delta, reach }
     }
 
     /// The edge values of each sample, given the pixel centre's.
     #[inline(always)]
     pub(super) fn samples(&self, e: [i64; 3]) -> impl Iterator<Item = [i64; 3]> + '_ {
-        self.delta[..self.n]
+        self.delta
             .iter()
             .map(move |d| [e[0] + d[0], e[1] + d[1], e[2] + d[2]])
     }
 }
+
+/// `$f::<N>($args)` with `N` the standard sample count `$n` (1, 2, 4, 8 or 16) as a
+/// constant, for the const-generic per-sample loops.
+macro_rules! by_sample_count {
+    ($n:expr, $f:ident $(::<$($g:tt),*>)? ($($arg:expr),* $(,)?)) => {
+        match $n {
+            1 => $f::<$($($g,)*)? 1>($($arg),*),
+            2 => $f::<$($($g,)*)? 2>($($arg),*),
+            4 => $f::<$($($g,)*)? 4>($($arg),*),
+            8 => $f::<$($($g,)*)? 8>($($arg),*),
+            16 => $f::<$($($g,)*)? 16>($($arg),*),
+            n => unreachable!("{n} samples: not a standard pattern"),
+        }
+    };
+}
+pub(super) use by_sample_count;
 
 /// Calls `f(x, y, e)` for every pixel of rows `ya..=yb` in the triangle's run, where every
 /// centre edge value `e` reaches `reach` (the fill rule's bounds for one sample per pixel,
@@ -761,7 +783,7 @@ fn for_each_pixel_small(s: &Setup, mut f: impl FnMut(i32, i32, [i64; 3])) {
 /// [`rasterize`] for several samples per pixel: each sample's edge values are the centre's
 /// plus a constant per sample and edge; pixels are visited where any sample may be inside.
 #[inline]
-fn rasterize_samples<const COUNT: bool>(
+fn rasterize_samples<const COUNT: bool, const N: usize>(
     vis: &VisBuffer,
     s: &Setup,
     r: PrimRef,
@@ -769,9 +791,9 @@ fn rasterize_samples<const COUNT: bool>(
     dirty: &mut Dirty,
     hidden: impl Fn(i32, i32) -> bool,
 ) {
-    let n = vis.pattern.count();
+    let n = N;
     let width = vis.width as usize;
-    let deltas = SampleDeltas::new(s, &vis.pattern);
+    let deltas = SampleDeltas::<N>::new(s, &vis.pattern);
     let plane = s.depth_plane();
     if s.is_small() && s.max_x - s.min_x < 8 {
         // At most 3x3 tiles, which the caller found not all hidden: every covered sample.
@@ -797,9 +819,9 @@ fn rasterize_samples<const COUNT: bool>(
 /// 2^24 at the centres, the sample offsets add under 2^20), the covered ones read from the
 /// lanes' masks. `f(x, y, sample, edge values)`.
 #[inline(always)]
-fn for_each_sample_small(
+fn for_each_sample_small<const N: usize>(
     s: &Setup,
-    deltas: &SampleDeltas,
+    deltas: &SampleDeltas<N>,
     mut f: impl FnMut(i32, i32, usize, [i64; 3]),
 ) {
     let edges = s.edges_from(s.min_x, s.min_y);
@@ -807,10 +829,10 @@ fn for_each_sample_small(
     let live = lane.simd_lt(i32x8::splat(s.max_x - s.min_x + 1));
     let along = edges.map(|e| lane * i32x8::splat(e.step_x as i32));
     let min = s.min_edge.map(|m| i32x8::splat(m as i32));
-    let d = &deltas.delta[..deltas.n];
+    let d = &deltas.delta;
     let mut row = edges.map(|e| e.origin);
     for py in s.min_y..=s.max_y {
-        let mut bits = [0u32; 16];
+        let mut bits = [0u32; N];
         let mut any = 0;
         for (b, dj) in bits.iter_mut().zip(d) {
             let inside =
@@ -915,33 +937,40 @@ mod tests {
         // (pixel, sample, edge values) of the general loop, in the same order.
         let mut rng = crate::geometry::rng::Rng::new(11);
         for count in [2, 4, 8, 16] {
-            let pattern = SamplePattern::standard(count);
-            let mut small = 0;
-            for _ in 0..20_000 {
-                let pos = small_triangle(&mut rng);
-                let Ok(s) = Setup::with_samples(pos, 24, 16, &pattern) else {
-                    continue;
-                };
-                let deltas = SampleDeltas::new(&s, &pattern);
-                let mut general = Vec::new();
-                let never = |_: i32, _: i32| false;
-                for_each_pixel(&s, deltas.reach, s.min_y, s.max_y, never, |x, y, e| {
-                    for (j, es) in deltas.samples(e).enumerate() {
-                        if s.inside(es) {
-                            general.push((x, y, j, es));
-                        }
-                    }
-                });
-                if s.is_small() {
-                    assert!(s.max_x - s.min_x < 8, "{s:?}");
-                    small += 1;
-                    let mut lanes = Vec::new();
-                    for_each_sample_small(&s, &deltas, |x, y, j, e| lanes.push((x, y, j, e)));
-                    assert_eq!(lanes, general, "{count} samples, {s:?}");
-                }
-            }
+            let small = by_sample_count!(count, small_against_general(&mut rng));
             assert!(small > 4_000, "{count}: {small} small triangles");
         }
+    }
+
+    /// [`small_multisample_path_finds_the_general_paths_samples`] at `N` samples: how many
+    /// small triangles it compared.
+    fn small_against_general<const N: usize>(rng: &mut crate::geometry::rng::Rng) -> usize {
+        let pattern = SamplePattern::standard(N as u32);
+        let mut small = 0;
+        for _ in 0..20_000 {
+            let pos = small_triangle(rng);
+            let Ok(s) = Setup::with_samples(pos, 24, 16, &pattern) else {
+                continue;
+            };
+            let deltas = SampleDeltas::<N>::new(&s, &pattern);
+            let mut general = Vec::new();
+            let never = |_: i32, _: i32| false;
+            for_each_pixel(&s, deltas.reach, s.min_y, s.max_y, never, |x, y, e| {
+                for (j, es) in deltas.samples(e).enumerate() {
+                    if s.inside(es) {
+                        general.push((x, y, j, es));
+                    }
+                }
+            });
+            if s.is_small() {
+                assert!(s.max_x - s.min_x < 8, "{s:?}");
+                small += 1;
+                let mut lanes = Vec::new();
+                for_each_sample_small(&s, &deltas, |x, y, j, e| lanes.push((x, y, j, e)));
+                assert_eq!(lanes, general, "{N} samples, {s:?}");
+            }
+        }
+        small
     }
 
     /// Random window-space triangles over a `w` x `h` target: a mix of large ones (up to the
@@ -997,7 +1026,7 @@ mod tests {
                 continue;
             };
             let (key, plane) = (nearest_key(&s), s.depth_plane());
-            let deltas = SampleDeltas::new(&s, &pattern);
+            let deltas = SampleDeltas::<4>::new(&s, &pattern);
             for_each_pixel(
                 &s,
                 deltas.reach,
