@@ -1,6 +1,7 @@
 //! Output: PNG files (atomic) and views drawn from the frame: the wireframe, heat maps with
 //! their legends.
 
+mod deflate;
 pub mod heatmap;
 pub mod legend;
 pub mod png;

@@ -1,24 +1,47 @@
 //! PNG output, written whole or not at all: the image goes to a temporary file in the target's
 //! folder, which is renamed over the target only once fully written and flushed.
 
+use super::deflate::zlib_paeth;
 use crate::{Error, Image};
-use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-use image::{ExtendedColorType, ImageEncoder};
 use std::fs::{self, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-/// Encodes `image` as 8-bit RGB PNG into memory.
+/// Encodes `image` as 8-bit RGB PNG into memory: rows Paeth-filtered and compressed in
+/// parallel (see [`super::deflate`]), the same bytes as the `image` crate's PNG encoder
+/// with fast compression and the Paeth filter, which did it on one thread.
 pub fn encode_png(image: &Image) -> Result<Vec<u8>, Error> {
-    let mut out = Vec::new();
-    PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Paeth)
-        .write_image(
-            &image.data,
-            image.width,
-            image.height,
-            ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| Error::Encode(e.to_string()))?;
+    let encode = |e: ::png::EncodingError| Error::Encode(e.to_string());
+    let row = image.width as usize * 3;
+    let (mut zlib, filtered) = zlib_paeth(&image.data, row, 3);
+    if zlib.len() > fdeflate::StoredOnlyCompressor::<()>::compressed_size(filtered) {
+        // As the png crate: stored blocks of the unfiltered rows where compressing did not
+        // pay (noise).
+        let mut stored = fdeflate::StoredOnlyCompressor::new(std::io::Cursor::new(Vec::new()))
+            .map_err(|e| Error::Encode(e.to_string()))?;
+        for line in image.data.chunks(row.max(1)) {
+            stored
+                .write_data(&[0])
+                .and_then(|_| stored.write_data(line))
+                .map_err(|e| Error::Encode(e.to_string()))?;
+        }
+        zlib = stored
+            .finish()
+            .map_err(|e| Error::Encode(e.to_string()))?
+            .into_inner();
+    }
+    let mut out = Vec::with_capacity(zlib.len() + 64);
+    let mut encoder = ::png::Encoder::new(&mut out, image.width, image.height);
+    encoder.set_color(::png::ColorType::Rgb);
+    encoder.set_depth(::png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(encode)?;
+    // The png crate's own IDAT chunk limit.
+    for chunk in zlib.chunks(i32::MAX as usize) {
+        writer
+            .write_chunk(::png::chunk::IDAT, chunk)
+            .map_err(encode)?;
+    }
+    writer.finish().map_err(encode)?;
     Ok(out)
 }
 
