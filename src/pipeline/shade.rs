@@ -287,7 +287,7 @@ fn shade_span(
     out: &mut [[u8; 3]],
     store: Store,
     only: Only,
-    mut maps: Option<(&mut [f32], &mut [u8])>,
+    maps: Option<(&mut [f32], &mut [u8])>,
 ) -> (u64, u64, u64) {
     let n = vis.samples();
     let per = store.per_pixel(n);
@@ -340,44 +340,90 @@ fn shade_span(
     color8.clear();
     color8.extend(color.iter().map(|c| unorm(c.truncate())));
     // Each sample takes its colour.
-    let (mut covered, mut bg) = (0, 0);
-    for (k, (x, dst)) in (x0..).zip(out.chunks_exact_mut(per)).enumerate() {
-        // The samples' colours: in place, or (resolving) on the stack until the pixel's done.
-        let mut samples = [[0u8; 3]; 16];
-        let (px, resolve_into) = if per == n {
-            (dst, None)
-        } else {
-            (&mut samples[..n], Some(dst))
-        };
-        let slots = &slot[k * n..(k + 1) * n];
-        let mut any = false;
-        let mut back = None;
-        for (p, &s) in px.iter_mut().zip(slots) {
-            *p = match s {
-                BLACK => [0; 3],
-                BACKGROUND => *back.get_or_insert_with(|| {
-                    bg += 1;
-                    unorm(background(x, y))
-                }),
-                i => {
-                    let i = i as usize;
-                    if let Some((areas, class)) = &mut maps {
-                        if !any {
-                            areas[k] = area[i];
-                        }
-                        class[k] |= classify_output(color[i]);
-                    }
-                    any = true;
-                    color8[i]
-                }
-            };
-        }
-        if let Some(dst) = resolve_into {
-            dst[0] = resolve_box(sum_samples(px), n as u32);
-        }
-        covered += any as u64;
-    }
+    let take = Take {
+        slot,
+        color,
+        color8,
+        area,
+        background,
+        x0,
+        y,
+    };
+    let (covered, bg) = match n {
+        1 => take.colours::<1>(out, per, maps),
+        2 => take.colours::<2>(out, per, maps),
+        4 => take.colours::<4>(out, per, maps),
+        8 => take.colours::<8>(out, per, maps),
+        16 => take.colours::<16>(out, per, maps),
+        _ => unreachable!("{n} samples per pixel (the patterns hold 1, 2, 4, 8 or 16)"),
+    };
     (covered, sh.invocations - before, bg)
+}
+
+/// What the samples of a span of row `y` from `x0` take their colours from: per sample a
+/// job (or [`BACKGROUND`], [`BLACK`]), per job its colour (float and 8-bit) and area.
+struct Take<'a> {
+    slot: &'a [u16],
+    color: &'a [Vec4],
+    color8: &'a [[u8; 3]],
+    area: &'a [f32],
+    background: Background<'a>,
+    x0: u32,
+    y: u32,
+}
+
+impl Take<'_> {
+    /// Writes each pixel's `N` sample colours into `out` (`per` = `N` colours per pixel), or
+    /// with `per` = 1 their resolve; fills `maps`; returns how many pixels have a covered
+    /// sample and how many took the background. `N` is known at compile time so that the
+    /// per-sample loop unrolls and the resolve divides by a shift.
+    #[inline(always)]
+    fn colours<const N: usize>(
+        &self,
+        out: &mut [[u8; 3]],
+        per: usize,
+        mut maps: Option<(&mut [f32], &mut [u8])>,
+    ) -> (u64, u64) {
+        let (mut covered, mut bg) = (0, 0);
+        for (k, (x, dst)) in (self.x0..).zip(out.chunks_exact_mut(per)).enumerate() {
+            // The samples' colours: in place, or (resolving) on the stack until the pixel's
+            // done.
+            let mut samples = [[0u8; 3]; N];
+            let (px, resolve_into) = if per == N {
+                (dst, None)
+            } else {
+                (&mut samples[..], Some(dst))
+            };
+            let slots: &[u16; N] = self.slot[k * N..(k + 1) * N].try_into().unwrap();
+            let mut any = false;
+            let mut back = None;
+            for (p, &s) in px.iter_mut().zip(slots) {
+                *p = match s {
+                    BLACK => [0; 3],
+                    BACKGROUND => *back.get_or_insert_with(|| {
+                        bg += 1;
+                        unorm((self.background)(x, self.y))
+                    }),
+                    i => {
+                        let i = i as usize;
+                        if let Some((areas, class)) = &mut maps {
+                            if !any {
+                                areas[k] = self.area[i];
+                            }
+                            class[k] |= classify_output(self.color[i]);
+                        }
+                        any = true;
+                        self.color8[i]
+                    }
+                };
+            }
+            if let Some(dst) = resolve_into {
+                dst[0] = resolve_box(sum_samples(px), N as u32);
+            }
+            covered += any as u64;
+        }
+        (covered, bg)
+    }
 }
 
 /// The shader runs that pixels `x0..x0 + pixels` of row `y` need, `N` samples each (the
