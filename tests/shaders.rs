@@ -338,6 +338,44 @@ fn eight_lanes_agree_with_one_lane() {
 }
 
 #[test]
+fn the_frames_ocean_vertices_are_stage_1_then_the_vertex_shader() {
+    // The vertex stage runs stage 1 a row at a time inside its rows: every stored vertex's
+    // clip position and normal are ocean.vert at one vertex of the stage-1 height at its
+    // rest position, to 1e-3 in clip units (one lane and eight differ in how `sin`/`cos`
+    // round; a vertex given its neighbour's height would be off by tenths to units).
+    use stormsea::geometry::Stage1;
+    use stormsea::render::Geometry;
+    use stormsea::shaders::ocean_vertex::{ocean_vertex, RowNoise};
+    for preset in [Preset::Original, Preset::Storm] {
+        let mut scene = preset.scene();
+        scene.ocean.n = 300;
+        let geo = Geometry::build(&scene);
+        let vb = geo.ocean_vertices(&scene, None);
+        let stage1 = Stage1::new(&scene);
+        let (lo, hi) = geo.grid.extent();
+        let u = OceanVertexUniforms::new(&scene, geo.camera.view, geo.camera.proj, lo, hi);
+        let mut rows = RowNoise::default();
+        let mut checked = 0;
+        for (z, span) in geo.grid.spans.iter().enumerate() {
+            let pz = geo.grid.coord(z as u32);
+            for (k, x) in (span.lo..span.hi).enumerate().step_by(7) {
+                let px = geo.grid.coord(x);
+                let p = Vec3::new(px, stage1.height(px, pz), pz);
+                let (clip, v) = ocean_vertex(&u, &mut rows, p);
+                let i = span.offset as usize + k;
+                let (got, want) = (vb.pos[i], clip);
+                close3(got.truncate(), want.truncate(), 1e-3);
+                assert!(close(got.w, want.w, 1e-3), "{preset:?} ({x}, {z})");
+                let n = vb.varyings(i);
+                close3(Vec3::new(n[0], n[1], n[2]), v.view_normal, 1e-5);
+                checked += 1;
+            }
+        }
+        assert!(checked > 5_000, "{checked} vertices");
+    }
+}
+
+#[test]
 fn derived_varyings_are_the_vertex_shaders_view_position_and_height() {
     // The ocean stores only its normals; the view position and wave height come back from
     // the clip position. For the presets' cameras and vertices near and far (in front of

@@ -276,8 +276,8 @@ impl OceanGrid {
 }
 
 crate::lane::simd_kernel! {
-    /// Stage-1 heights of one stored row of an `n`-vertex grid of side `l` (`z`: the row's
-    /// rest coordinate).
+    /// Stage-1 heights of one stored row (`coords`: rest coordinate per column; `z`: the
+    /// row's).
     fn stage1_row(stage1: &Stage1, coords: &[f32], span: RowSpan, z: f32, row: &mut [f32])
         => stage1_row_lanes
 }
