@@ -12,23 +12,19 @@ use std::path::Path;
 /// with fast compression and the Paeth filter, which did it on one thread.
 pub fn encode_png(image: &Image) -> Result<Vec<u8>, Error> {
     let encode = |e: ::png::EncodingError| Error::Encode(e.to_string());
+    let io = |e: std::io::Error| Error::Encode(e.to_string());
     let row = image.width as usize * 3;
     let (mut zlib, filtered) = zlib_paeth(&image.data, row, 3);
     if zlib.len() > fdeflate::StoredOnlyCompressor::<()>::compressed_size(filtered) {
         // As the png crate: stored blocks of the unfiltered rows where compressing did not
         // pay (noise).
-        let mut stored = fdeflate::StoredOnlyCompressor::new(std::io::Cursor::new(Vec::new()))
-            .map_err(|e| Error::Encode(e.to_string()))?;
+        let mut stored =
+            fdeflate::StoredOnlyCompressor::new(std::io::Cursor::new(Vec::new())).map_err(io)?;
         for line in image.data.chunks(row.max(1)) {
-            stored
-                .write_data(&[0])
-                .and_then(|_| stored.write_data(line))
-                .map_err(|e| Error::Encode(e.to_string()))?;
+            stored.write_data(&[0]).map_err(io)?;
+            stored.write_data(line).map_err(io)?;
         }
-        zlib = stored
-            .finish()
-            .map_err(|e| Error::Encode(e.to_string()))?
-            .into_inner();
+        zlib = stored.finish().map_err(io)?.into_inner();
     }
     let mut out = Vec::with_capacity(zlib.len() + 64);
     let mut encoder = ::png::Encoder::new(&mut out, image.width, image.height);

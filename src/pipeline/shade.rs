@@ -8,7 +8,7 @@
 
 use super::draw::{Blend, Fragment, PrimRef, Prims, BATCH, NONE};
 use super::probe::{classify_output, Probe, Span};
-use super::raster::VisBuffer;
+use super::raster::{by_sample_count, VisBuffer};
 use super::resolve::{resolve_box, sum_samples, to_unorm8};
 use super::setup::Setup;
 use super::vertex::MAX_VARYINGS;
@@ -304,14 +304,7 @@ fn shade_span(
     slot.clear();
     // Which primitive each sample shows: one job per primitive among a pixel's samples.
     let args = (prims, vis, y, x0, pixels, only);
-    match n {
-        1 => find_jobs::<1>(args, jobs, slot),
-        2 => find_jobs::<2>(args, jobs, slot),
-        4 => find_jobs::<4>(args, jobs, slot),
-        8 => find_jobs::<8>(args, jobs, slot),
-        16 => find_jobs::<16>(args, jobs, slot),
-        _ => unreachable!("{n} samples per pixel (the patterns hold 1, 2, 4, 8 or 16)"),
-    }
+    by_sample_count!(n, find_jobs(args, jobs, slot));
     // The shader runs, draw by draw, in batches.
     color.clear();
     color.resize(jobs.len(), Vec4::ZERO);
@@ -349,14 +342,7 @@ fn shade_span(
         x0,
         y,
     };
-    let (covered, bg) = match n {
-        1 => take.colours::<1>(out, per, maps),
-        2 => take.colours::<2>(out, per, maps),
-        4 => take.colours::<4>(out, per, maps),
-        8 => take.colours::<8>(out, per, maps),
-        16 => take.colours::<16>(out, per, maps),
-        _ => unreachable!("{n} samples per pixel (the patterns hold 1, 2, 4, 8 or 16)"),
-    };
+    let (covered, bg) = by_sample_count!(n, take_colours(&take, out, per, maps));
     (covered, sh.invocations - before, bg)
 }
 
@@ -372,58 +358,56 @@ struct Take<'a> {
     y: u32,
 }
 
-impl Take<'_> {
-    /// Writes each pixel's `N` sample colours into `out` (`per` = `N` colours per pixel), or
-    /// with `per` = 1 their resolve; fills `maps`; returns how many pixels have a covered
-    /// sample and how many took the background. `N` is known at compile time so that the
-    /// per-sample loop unrolls and the resolve divides by a shift.
-    #[inline(always)]
-    fn colours<const N: usize>(
-        &self,
-        out: &mut [[u8; 3]],
-        per: usize,
-        mut maps: Option<(&mut [f32], &mut [u8])>,
-    ) -> (u64, u64) {
-        let (mut covered, mut bg) = (0, 0);
-        for (k, (x, dst)) in (self.x0..).zip(out.chunks_exact_mut(per)).enumerate() {
-            // The samples' colours: in place, or (resolving) on the stack until the pixel's
-            // done.
-            let mut samples = [[0u8; 3]; N];
-            let (px, resolve_into) = if per == N {
-                (dst, None)
-            } else {
-                (&mut samples[..], Some(dst))
-            };
-            let slots: &[u16; N] = self.slot[k * N..(k + 1) * N].try_into().unwrap();
-            let mut any = false;
-            let mut back = None;
-            for (p, &s) in px.iter_mut().zip(slots) {
-                *p = match s {
-                    BLACK => [0; 3],
-                    BACKGROUND => *back.get_or_insert_with(|| {
-                        bg += 1;
-                        unorm((self.background)(x, self.y))
-                    }),
-                    i => {
-                        let i = i as usize;
-                        if let Some((areas, class)) = &mut maps {
-                            if !any {
-                                areas[k] = self.area[i];
-                            }
-                            class[k] |= classify_output(self.color[i]);
+/// Writes each pixel's `N` sample colours into `out` (`per` = `N` colours per pixel), or
+/// with `per` = 1 their resolve; fills `maps`; returns how many pixels have a covered sample
+/// and how many took the background. `N` is known at compile time so that the per-sample
+/// loop unrolls and the resolve divides by a shift.
+#[inline(always)]
+fn take_colours<const N: usize>(
+    take: &Take<'_>,
+    out: &mut [[u8; 3]],
+    per: usize,
+    mut maps: Option<(&mut [f32], &mut [u8])>,
+) -> (u64, u64) {
+    let (mut covered, mut bg) = (0, 0);
+    for (k, (x, dst)) in (take.x0..).zip(out.chunks_exact_mut(per)).enumerate() {
+        // The samples' colours: in place, or (resolving) on the stack until the pixel's
+        // done.
+        let mut samples = [[0u8; 3]; N];
+        let (px, resolve_into) = if per == N {
+            (dst, None)
+        } else {
+            (&mut samples[..], Some(dst))
+        };
+        let slots: &[u16; N] = take.slot[k * N..(k + 1) * N].try_into().unwrap();
+        let mut any = false;
+        let mut back = None;
+        for (p, &s) in px.iter_mut().zip(slots) {
+            *p = match s {
+                BLACK => [0; 3],
+                BACKGROUND => *back.get_or_insert_with(|| {
+                    bg += 1;
+                    unorm((take.background)(x, take.y))
+                }),
+                i => {
+                    let i = i as usize;
+                    if let Some((areas, class)) = &mut maps {
+                        if !any {
+                            areas[k] = take.area[i];
                         }
-                        any = true;
-                        self.color8[i]
+                        class[k] |= classify_output(take.color[i]);
                     }
-                };
-            }
-            if let Some(dst) = resolve_into {
-                dst[0] = resolve_box(sum_samples(px), N as u32);
-            }
-            covered += any as u64;
+                    any = true;
+                    take.color8[i]
+                }
+            };
         }
-        (covered, bg)
+        if let Some(dst) = resolve_into {
+            dst[0] = resolve_box(sum_samples(px), N as u32);
+        }
+        covered += any as u64;
     }
+    (covered, bg)
 }
 
 /// The shader runs that pixels `x0..x0 + pixels` of row `y` need, `N` samples each (the
