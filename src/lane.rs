@@ -184,6 +184,17 @@ pub trait Lane:
     /// `floor` for `|x| < 2^31` (larger values are not used by the shaders).
     fn floor(self) -> Self;
     fn abs(self) -> Self;
+    /// Lane by lane `table[idx & 15]`: in registers for AVX2 (two permutes and a blend),
+    /// lane by lane otherwise. Simplex noise takes its gradients' components so, where it
+    /// had stored three floats per lane and corner and reloaded them as lanes.
+    #[inline(always)]
+    fn lookup16(table: &[f32; 16], idx: &Self::IArray) -> Self {
+        let mut a = Self::Array::default();
+        for (v, &i) in a.as_mut().iter_mut().zip(idx.as_ref()) {
+            *v = table[(i & 15) as usize];
+        }
+        Self::from_array(a)
+    }
     /// Applies `f` to every lane.
     #[inline(always)]
     fn map(self, mut f: impl FnMut(f32) -> f32) -> Self {

@@ -180,6 +180,21 @@ impl Lane for F8Avx {
         F8Avx(select(m, t.0, f.0))
     }
     #[inline(always)]
+    fn lookup16(table: &[f32; 16], idx: &[i32; 8]) -> Self {
+        avx!({
+            let i = _mm256_loadu_si256(idx.as_ptr().cast());
+            // Each half's entry by the low three bits, then the half by bit 3 (moved to the
+            // sign bit, which the blend reads).
+            let lo = _mm256_permutevar8x32_ps(_mm256_loadu_ps(table.as_ptr()), i);
+            let hi = _mm256_permutevar8x32_ps(_mm256_loadu_ps(table[8..].as_ptr()), i);
+            F8Avx(_mm256_blendv_ps(
+                lo,
+                hi,
+                _mm256_castsi256_ps(_mm256_slli_epi32::<28>(i)),
+            ))
+        })
+    }
+    #[inline(always)]
     fn all_in(self, lo: Self, hi: Self) -> bool {
         let a = avx!(_mm256_cmp_ps::<_CMP_LE_OQ>(lo.0, self.0));
         let b = avx!(_mm256_cmp_ps::<_CMP_LE_OQ>(self.0, hi.0));
@@ -341,6 +356,21 @@ mod tests {
                 "all_in {a:?} {l:?} {h:?}"
             );
         }
+        // Table lookups by any index (negative, above 15: the low four bits count), against
+        // indexing lane by lane.
+        let table: [f32; 16] = std::array::from_fn(|k| k as f32 * 0.5 - 3.0 + a[k % 8]);
+        let idx = a.map(|v| v.to_bits() as i32 >> (v.to_bits() % 13));
+        let want = idx.map(|i| table[(i & 15) as usize].to_bits());
+        assert_eq!(
+            bits(F8::lookup16(&table, &idx).to_array()),
+            want,
+            "lookup16 {idx:?}"
+        );
+        assert_eq!(
+            bits(F8Avx::lookup16(&table, &idx).to_array()),
+            want,
+            "lookup16 {idx:?}"
+        );
         same(Lane::sqrt(x), Lane::sqrt(xa), "sqrt");
         same(Lane::abs(x), Lane::abs(xa), "abs");
         same(Lane::floor(x), Lane::floor(xa), "floor");

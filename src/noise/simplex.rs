@@ -139,6 +139,19 @@ const GRAD3: [(f32, f32, f32); 16] = {
     g
 };
 
+/// [`GRAD3`]'s x, y and z components as tables, for [`Lane::lookup16`].
+const GRAD3_COMPONENTS: [[f32; 16]; 3] = {
+    let mut t = [[0.0; 16]; 3];
+    let mut h = 0;
+    while h < 16 {
+        t[0][h] = GRAD3[h].0;
+        t[1][h] = GRAD3[h].1;
+        t[2][h] = GRAD3[h].2;
+        h += 1;
+    }
+    t
+};
+
 /// Raw 2D simplex noise, roughly in `[-1, 1]`.
 pub fn simplex2(x: f32, y: f32) -> f32 {
     simplex2_lanes(x, y)
@@ -240,9 +253,6 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     let x0 = x - (i - t);
     let y0 = y - (j - t);
     let z0 = z - (k - t);
-    let zero = c(0.0).to_array();
-    // Per lane: the four corners' gradients.
-    let mut g = [[zero; 3]; 4];
     let (ia, ja, ka) = (i.to_i32_array(), j.to_i32_array(), k.to_i32_array());
     // The second and third corners' offsets, from SimplexNoise1234's ordering of x0, y0, z0,
     // as 0/1 lanes without branches (the six orderings of the reference's if-chain; a NaN
@@ -276,20 +286,22 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
         && i.all_in(only(first.0), only(first.0))
         && j.all_in(only(first.1), only(first.1))
         && k.all_in(only(first.2), only(first.2));
-    // When every lane lies in one cell (common for neighbouring vertices), the eight cube
-    // corners' gradients are hashed once and each lane picks its two middle corners.
-    let cube: [(f32, f32, f32); 8] = if one_cell {
+    // Per lane, the four corners' hashes. When every lane lies in one cell (common for
+    // neighbouring vertices), the eight cube corners are hashed once and each lane picks its
+    // two middle corners.
+    let cube: [i32; 8] = if one_cell {
         let (ii, jj, kk) = (first.0 & 255, first.1 & 255, first.2 & 255);
         std::array::from_fn(|b| {
             let (di, dj, dk) = ((b & 1) as i32, (b >> 1 & 1) as i32, (b >> 2) as i32);
-            GRAD3[(perm(ii + di + perm(jj + dj + perm(kk + dk))) & 15) as usize]
+            perm(ii + di + perm(jj + dj + perm(kk + dk)))
         })
     } else {
-        [(0.0, 0.0, 0.0); 8]
+        [0; 8]
     };
+    let mut hash = [L::IArray::default(); 4];
     for l in 0..L::LANES {
         let [i1, j1, k1, i2, j2, k2] = off.map(|v| v.as_ref()[l]);
-        let grads = if one_cell {
+        let h = if one_cell {
             let at = |i: i32, j: i32, k: i32| cube[(i | j << 1 | k << 2) as usize];
             [at(0, 0, 0), at(i1, j1, k1), at(i2, j2, k2), at(1, 1, 1)]
         } else {
@@ -302,13 +314,17 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
                 perm(ii + i2 + perm(jj + j2 + perm(kk + k2))),
                 perm(ii + 1 + perm(jj + 1 + perm(kk + 1))),
             ]
-            .map(|h| GRAD3[(h & 15) as usize])
         };
-        for (gc, &v) in g.iter_mut().zip(&grads) {
-            gc[0].as_mut()[l] = v.0;
-            gc[1].as_mut()[l] = v.1;
-            gc[2].as_mut()[l] = v.2;
+        for (hc, v) in hash.iter_mut().zip(h) {
+            hc.as_mut()[l] = v;
         }
+    }
+    // A corner's gradients from its hashes, component by component (`GRAD3[h & 15]`). (A
+    // function, not a closure handed to `map`: see above.)
+    #[inline(always)]
+    fn grad<L: Lane>(h: &L::IArray) -> [L; 3] {
+        let [x, y, z] = &GRAD3_COMPONENTS;
+        [L::lookup16(x, h), L::lookup16(y, h), L::lookup16(z, h)]
     }
     let x1 = x0 - o[0] + c(G3);
     let y1 = y0 - o[1] + c(G3);
@@ -321,18 +337,17 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
     let z3 = z0 - c(1.0) + c(3.0 * G3);
     // A function, not a closure (see simplex2_lanes).
     #[inline(always)]
-    fn corner<L: Lane>(g: [L::Array; 3], x: L, y: L, z: L) -> L {
+    fn corner<L: Lane>(gr: [L; 3], x: L, y: L, z: L) -> L {
         let c = L::splat;
         let t = c(0.6) - x * x - y * y - z * z;
         let t2 = t * t;
-        let gr = g.map(L::from_array);
         let v = t2 * t2 * (gr[0] * x + gr[1] * y + gr[2] * z);
         t.ge_select(c(0.0), v, c(0.0))
     }
-    let n0 = corner(g[0], x0, y0, z0);
-    let n1 = corner(g[1], x1, y1, z1);
-    let n2 = corner(g[2], x2, y2, z2);
-    let n3 = corner(g[3], x3, y3, z3);
+    let n0 = corner(grad::<L>(&hash[0]), x0, y0, z0);
+    let n1 = corner(grad::<L>(&hash[1]), x1, y1, z1);
+    let n2 = corner(grad::<L>(&hash[2]), x2, y2, z2);
+    let n3 = corner(grad::<L>(&hash[3]), x3, y3, z3);
     c(32.0) * (n0 + n1 + n2 + n3)
 }
 
