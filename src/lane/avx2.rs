@@ -4,7 +4,8 @@
 //! Every operation is the one `wide::f32x8` performs in the baseline (SSE2) build, on 256
 //! bits instead of two halves of 128 (the same IEEE operations, no FMA, the same integer
 //! tricks), so a kernel gives bit-identical results with either type (tested below and in
-//! `tests/simd.rs`).
+//! `tests/simd.rs`). The one exception in method, [`Lane::lookup16`], selects table entries
+//! with permutes where the baseline indexes lane by lane: the same values either way.
 //!
 //! Soundness: an `F8Avx` may only be made and used on a CPU with AVX2. The type is private
 //! to the crate, and its only users are the `avx2` functions that `simd_kernel!` defines and
