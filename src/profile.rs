@@ -772,7 +772,7 @@ impl Report {
 pub fn counters_text(c: &Counters) -> String {
     let covered = c.pixels_shaded.max(1) as f64;
     format!(
-        "  vertices      {} shaded, {} culled\n  \
+        "  vertices      {} shaded, {} culled{}\n  \
          triangles     {} in, {} culled (outside), {} clipped, {} back-facing, {} degenerate, \
          {} cover no sample, {} set up, {} hidden (coarse depth)\n  \
          binning       {} chunks, {} shading tiles\n  \
@@ -782,6 +782,10 @@ pub fn counters_text(c: &Counters) -> String {
          quads         not used (derivatives from each triangle's plane)\n",
         c.vertices_shaded,
         c.vertices_culled,
+        match c.vertices_left_out {
+            0 => String::new(),
+            k => format!(", {k} left out (ocean.lod)"),
+        },
         c.triangles_in,
         c.triangles_culled,
         c.triangles_clipped,

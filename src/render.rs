@@ -1,7 +1,7 @@
 //! One frame from a scene: geometry, vertex stage, then the pipeline (or the wireframe view).
 //! This is the only module that knows both the scene's contents and the pipeline.
 
-use crate::geometry::{lightning, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
+use crate::geometry::{lightning, lod_rows, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
 use crate::lane::{gather, Lane};
 use crate::output::{heatmap, wireframe, HeatKind, WireLayer};
 use crate::pipeline::vertex::{Derived, RowOut, Viewport};
@@ -104,7 +104,21 @@ impl Geometry {
         let n = scene.ocean.n;
         let cull = culling == Culling::On;
         let (grid, clouds) = rayon::join(
-            || OceanGrid::build_where(scene, |x, z| !cull || mask.vertex_needed(x, z, n)),
+            || {
+                let rows = lod_rows(scene, &camera);
+                // The block rows of each kept row's cells (up to the kept rows beside it).
+                let blocks: Vec<_> = (0..rows.len())
+                    .map(|r| {
+                        let prev = r.checked_sub(1).map(|p| rows[p]);
+                        BlockMask::block_rows(prev, rows[r], rows.get(r + 1).copied(), n)
+                    })
+                    .collect();
+                let hull = |r: usize| match cull {
+                    true => mask.row_span(blocks[r], n),
+                    false => (0, n),
+                };
+                OceanGrid::build_rows(scene, rows, hull)
+            },
             // A UV sphere lies inside its ball, so the ball test is conservative.
             || {
                 let visible = |s: &Sphere| !cull || camera.may_see_sphere(s.center, s.radius);
@@ -386,9 +400,10 @@ impl Prepared {
         });
         let mut counters = Counters::default();
         let stored = geo.grid.stored_count();
-        counters.vertices_culled = (geo.grid.vertex_count() - stored
-            + geo.clouds.scene_vertex_count()
-            - clouds.len()) as u64;
+        let kept = geo.grid.rows.len() * geo.grid.n as usize;
+        counters.vertices_culled =
+            (kept - stored + geo.clouds.scene_vertex_count() - clouds.len()) as u64;
+        counters.vertices_left_out = (geo.grid.vertex_count() - kept) as u64;
         counters.vertices_shaded = (stored + clouds.len() + bolt.len()) as u64;
         let shading = Shading::new(scene, &geo.camera);
         Prepared {
@@ -466,12 +481,12 @@ fn wireframe_view(p: &Prepared) -> Image {
     let (grid, clouds, n) = (&p.geometry.grid, &p.geometry.clouds, p.geometry.grid.n);
     let ocean_edges = |f: &mut dyn FnMut(u32, u32)| {
         let at = |x, z| grid.index(x, z);
-        for z in 0..n {
+        for z in 0..grid.rows.len() as u32 {
             for x in 0..n {
                 if x + 1 < n {
                     f(at(x, z), at(x + 1, z));
                 }
-                if z + 1 < n {
+                if z + 1 < grid.rows.len() as u32 {
                     f(at(x, z), at(x, z + 1));
                     if x + 1 < n {
                         f(at(x + 1, z), at(x, z + 1));
@@ -575,7 +590,7 @@ fn vertex_row_lanes<L: Lane>(
         let k = |j: usize| (k0 + j).min(last);
         let xs = gather::<L>(|j| grid.coord(span.lo + k(j) as u32));
         let ys = gather::<L>(|j| heights[k(j)]);
-        let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.coord(z as u32));
+        let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.row_coord(z));
         let (c, code) = match out.viewport {
             Some(vp) => {
                 let (p, code) = vp.project_lanes(c);

@@ -99,6 +99,15 @@ fn culling_never_changes_the_image() {
         )
         .unwrap(),
     );
+    // The same with far rows left out (ocean.lod), where a vertex's cells reach the kept
+    // rows beside it.
+    for k in [1, 2] {
+        let mut thinned = cases[k].clone();
+        thinned.ocean.lod = 1.0;
+        let rows = stormsea::render::Geometry::build(&thinned).grid.rows.len() as u32;
+        assert!(rows < thinned.ocean.n / 2, "{rows} rows kept");
+        cases.push(thinned);
+    }
     for scene in &cases {
         let on = render_with(scene, View::Shaded, Culling::On).unwrap();
         let off = render_with(scene, View::Shaded, Culling::Off).unwrap();

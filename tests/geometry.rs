@@ -164,3 +164,43 @@ fn blended_clouds_are_sorted_back_to_front() {
     }
     assert_eq!(at, sorted.spheres.len());
 }
+
+#[test]
+fn grid_with_rows_left_out_is_watertight_and_batches_match() {
+    // ocean.lod drops far rows: the kept rows still form a grid, every edge is shared by
+    // two triangles but the outline's, and batches give what single triangles give.
+    use stormsea::render::{Culling, Geometry};
+    let s = Scene::preset_with_overrides(
+        Preset::Original,
+        &["ocean.n=512".into(), "ocean.lod=1".into()],
+    )
+    .unwrap();
+    let g = Geometry::build_with(&s, Culling::Off).grid;
+    let (n, rows) = (g.n, g.rows.len() as u32);
+    assert!(rows < n * 3 / 4, "{rows} of {n} rows kept");
+    assert_eq!(g.stored_count() as u32, n * rows);
+    assert_eq!(g.triangle_count() as u32, 2 * (n - 1) * (rows - 1));
+    let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
+    for t in 0..g.triangle_count() {
+        let [a, b, c] = g.triangle(t);
+        assert!(a != b && b != c && c != a);
+        for (p, q) in [(a, b), (b, c), (c, a)] {
+            *edges.entry((p.min(q), p.max(q))).or_default() += 1;
+        }
+    }
+    let outline = edges.values().filter(|&&k| k == 1).count() as u32;
+    assert!(edges.values().all(|&k| k == 1 || k == 2));
+    assert_eq!(outline, 2 * (n - 1) + 2 * (rows - 1));
+    let total = g.triangle_count();
+    for (start, len) in [(0, total), (1, 7), (1021, 1024), (total - 3, 3)] {
+        let mut out = vec![[0u32; 3]; len];
+        g.fill_triangles(start, &mut out);
+        for (k, tri) in out.iter().enumerate() {
+            assert_eq!(*tri, g.triangle(start + k), "start {start}, k {k}");
+        }
+    }
+    // With culling the rows are the same and each keeps a part of its columns.
+    let culled = Geometry::build(&s).grid;
+    assert_eq!(culled.rows, g.rows);
+    assert!(culled.stored_count() < g.stored_count());
+}

@@ -96,6 +96,11 @@ fn out_of_range_values_name_field_and_range() {
     );
     let (_, err) = render_fails(&d, &["--set", "fog.max=1.5"]);
     assert!(err.contains("fog.max must be in 0..=1, got 1.5"), "{err}");
+    let (_, err) = render_fails(&d, &["--set", "ocean.lod=-0.5"]);
+    assert!(
+        err.contains("ocean.lod must be in 0..=64, got -0.5"),
+        "{err}"
+    );
     let (_, err) = render_fails(&d, &["--set", "camera.fov_y=nan"]);
     assert!(
         err.contains("camera.fov_y must be in 1..=179, got NaN"),

@@ -357,7 +357,7 @@ fn the_frames_ocean_vertices_are_stage_1_then_the_vertex_shader() {
         let mut rows = RowNoise::default();
         let mut checked = 0;
         for (z, span) in geo.grid.spans.iter().enumerate() {
-            let pz = geo.grid.coord(z as u32);
+            let pz = geo.grid.row_coord(z);
             for (k, x) in (span.lo..span.hi).enumerate().step_by(7) {
                 let px = geo.grid.coord(x);
                 let p = Vec3::new(px, stage1.height(px, pz), pz);

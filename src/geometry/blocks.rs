@@ -40,16 +40,138 @@ impl BlockMask {
 
     /// Whether vertex `(x, z)` of an `n`-vertex grid feeds a block that may be seen.
     pub fn vertex_needed(&self, x: u32, z: u32, n: u32) -> bool {
-        let around = |v: u32| {
-            let lo = if v >= 1 { Some((v - 1) / BLOCK) } else { None };
-            let hi = if v + 1 < n { Some(v / BLOCK) } else { None };
-            [lo, hi]
+        let next = (z + 1 < n).then_some(z + 1);
+        self.vertex_needed_in(x, Self::block_rows(z.checked_sub(1), z, next, n), n)
+    }
+
+    /// The block rows (inclusive) holding the cells of the vertices of grid row `z` whose
+    /// neighbouring kept rows are `prev` and `next` (none at the grid's edge; `z - 1` and
+    /// `z + 1` with every row kept): their cells span the grid rows from `prev` to `next`.
+    pub fn block_rows(prev: Option<u32>, z: u32, next: Option<u32>, n: u32) -> Option<(u32, u32)> {
+        cell_blocks(prev, z, next, n)
+    }
+
+    /// Whether column `x` of a row whose cells lie in block rows `rows`
+    /// ([`BlockMask::block_rows`]) feeds a block that may be seen.
+    #[inline]
+    pub fn vertex_needed_in(&self, x: u32, rows: Option<(u32, u32)>, n: u32) -> bool {
+        let xn = (x + 1 < n).then_some(x + 1);
+        let (Some((bx0, bx1)), Some((bz0, bz1))) = (cell_blocks(x.checked_sub(1), x, xn, n), rows)
+        else {
+            return false;
         };
-        let (xs, zs) = (around(x), around(z));
-        zs.iter().flatten().any(|&bz| {
-            xs.iter()
-                .flatten()
-                .any(|&bx| self.visible[(bz * self.blocks + bx) as usize])
-        })
+        // Plain loops: `RangeInclusive` iteration made the grid's build three times slower.
+        for bz in bz0..bz1 + 1 {
+            for bx in bx0..bx1 + 1 {
+                if self.visible[(bz * self.blocks + bx) as usize] {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+impl BlockMask {
+    /// The hull `lo..hi` of the columns `x` of an `n`-vertex grid row for which
+    /// [`BlockMask::vertex_needed_in`] holds, found from the blocks alone; `(0, 0)` if none.
+    pub fn row_span(&self, rows: Option<(u32, u32)>, n: u32) -> (u32, u32) {
+        let Some((bz0, bz1)) = rows else {
+            return (0, 0);
+        };
+        let seen =
+            |bx: u32| (bz0..bz1 + 1).any(|bz| self.visible[(bz * self.blocks + bx) as usize]);
+        let Some(first) = (0..self.blocks).find(|&bx| seen(bx)) else {
+            return (0, 0);
+        };
+        let last = (first..self.blocks)
+            .rev()
+            .find(|&bx| seen(bx))
+            .unwrap_or(first);
+        // Column `first * BLOCK` is the first corner of a cell in block `first`; the last
+        // cell of block `last` has its right corner at `(last + 1) * BLOCK` (or the grid's
+        // last column).
+        (first * BLOCK, ((last + 1) * BLOCK).min(n - 1) + 1)
+    }
+}
+
+/// The blocks (inclusive range along one axis) of the cells with a corner at grid line `v`
+/// of an `n`-vertex grid, whose neighbouring kept lines are `lo` and `hi` (none at the edge):
+/// cells `lo ..= hi - 1`, clamped to the `n - 1` cells; `None` if there are none.
+#[inline]
+fn cell_blocks(lo: Option<u32>, v: u32, hi: Option<u32>, n: u32) -> Option<(u32, u32)> {
+    let first = lo.unwrap_or(v) as i64;
+    let last = hi.map_or(v as i64 - 1, |h| h as i64 - 1).min(n as i64 - 2);
+    (first <= last).then_some((first as u32 / BLOCK, last as u32 / BLOCK))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::rng::Rng;
+
+    /// A mask over the blocks of an `n`-vertex grid, each block seen with probability `p`.
+    fn random_mask(rng: &mut Rng, n: u32, p: f32) -> BlockMask {
+        let blocks = (n - 1).div_ceil(BLOCK);
+        let visible = (0..blocks * blocks)
+            .map(|_| rng.uniform(0.0, 1.0) < p)
+            .collect();
+        BlockMask { blocks, visible }
+    }
+
+    #[test]
+    fn vertices_are_needed_where_a_block_around_them_is_seen() {
+        // The culling rule written out: vertex (x, z) is needed when one of the cells it is a
+        // corner of (x - 1 or x, z - 1 or z, inside the grid) lies in a seen block.
+        let mut rng = Rng::new(5);
+        for _ in 0..40 {
+            let n = 2 + (rng.uniform(0.0, 100.0) as u32);
+            let p = rng.uniform(0.0, 1.0);
+            let mask = random_mask(&mut rng, n, p);
+            let cells = |v: u32| [v.checked_sub(1), (v + 1 < n).then_some(v)];
+            for z in 0..n {
+                for x in 0..n {
+                    let want = cells(z).iter().flatten().any(|&cz| {
+                        cells(x).iter().flatten().any(|&cx| {
+                            mask.visible[((cz / BLOCK) * mask.blocks + cx / BLOCK) as usize]
+                        })
+                    });
+                    assert_eq!(mask.vertex_needed(x, z, n), want, "n {n} ({x}, {z})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn row_spans_are_the_hull_of_the_needed_columns() {
+        // Every row, with its neighbouring kept rows up to 16 rows away: the span found from
+        // the blocks is the hull of the columns `vertex_needed_in` accepts.
+        let mut rng = Rng::new(8);
+        let mut nonempty = 0;
+        for _ in 0..60 {
+            let n = 2 + (rng.uniform(0.0, 200.0) as u32);
+            let p = rng.uniform(0.0, 0.3);
+            let mask = random_mask(&mut rng, n, p);
+            for z in 0..n {
+                let step = |rng: &mut Rng| 1 + rng.uniform(0.0, 16.0) as u32;
+                let prev = z.checked_sub(step(&mut rng).min(z)).filter(|&p| p < z);
+                let next = Some(z + step(&mut rng)).filter(|&v| v < n);
+                let rows = BlockMask::block_rows(prev, z, next, n);
+                let needed: Vec<u32> = (0..n)
+                    .filter(|&x| mask.vertex_needed_in(x, rows, n))
+                    .collect();
+                let want = match (needed.first(), needed.last()) {
+                    (Some(&lo), Some(&hi)) => (lo, hi + 1),
+                    _ => (0, 0),
+                };
+                assert_eq!(
+                    mask.row_span(rows, n),
+                    want,
+                    "n {n}, rows {prev:?} {z} {next:?}"
+                );
+                nonempty += (want.1 > 0) as u32;
+            }
+        }
+        assert!(nonempty > 500, "{nonempty} rows with a span");
     }
 }

@@ -6,12 +6,14 @@ pub mod blocks;
 pub mod camera;
 pub mod clouds;
 pub mod lightning;
+pub mod lod;
 pub mod ocean;
 pub(crate) mod rng;
 
 pub use blocks::BlockMask;
 pub use camera::Camera;
 pub use clouds::{layout, Cloud, CloudMesh, Sphere, UvSphere};
+pub use lod::lod_rows;
 pub use ocean::{displacement_bounds, grid_coord, OceanGrid, Stage1};
 pub use rng::Rng;
 

@@ -56,7 +56,11 @@ impl RowSpan {
 pub struct OceanGrid {
     pub n: u32,
     pub l: f32,
-    /// One span per row.
+    /// The grid rows kept, ascending, always the first and the last: every row, unless
+    /// `ocean.lod` leaves far rows out ([`lod_rows`]). "Row `r`" below is the `r`-th of
+    /// these; cells join consecutive kept rows, so the mesh stays a grid.
+    pub rows: Vec<u32>,
+    /// One span per kept row.
     pub spans: Vec<RowSpan>,
     /// Rest coordinate of each column (and row): [`grid_coord`], tabulated for the kernels.
     coords: Vec<f32>,
@@ -79,6 +83,7 @@ impl OceanGrid {
         OceanGrid {
             n,
             l,
+            rows: (0..n).collect(),
             spans,
             coords: coords(n, l),
             stage1: None,
@@ -101,6 +106,12 @@ impl OceanGrid {
         self.stored
     }
 
+    /// Rest-grid z coordinate of kept row `r`.
+    #[inline]
+    pub fn row_coord(&self, r: usize) -> f32 {
+        self.coords[self.rows[r] as usize]
+    }
+
     /// Stage-1 heights of stored row `z`'s vertices, in buffer order: `out` must hold
     /// `spans[z].len()` values.
     pub fn row_heights(&self, z: usize, out: &mut [f32]) {
@@ -112,7 +123,7 @@ impl OceanGrid {
         );
         match &self.stage1 {
             Some(stage1) if !span.is_empty() => {
-                stage1_row(stage1, &self.coords, span, self.coords[z], out)
+                stage1_row(stage1, &self.coords, span, self.row_coord(z), out)
             }
             _ => out.fill(0.0),
         }
@@ -128,10 +139,10 @@ impl OceanGrid {
         out
     }
 
-    /// Number of triangles (`2 (n-1)^2`).
+    /// Number of triangles (`2 (n-1)^2` with every row kept).
     pub fn triangle_count(&self) -> usize {
         let c = self.n as usize - 1;
-        2 * c * c
+        2 * c * (self.rows.len() - 1)
     }
 
     /// Rest-grid x (or z) coordinate of column (or row) `i`.
@@ -140,7 +151,8 @@ impl OceanGrid {
         self.coords[i as usize]
     }
 
-    /// Buffer index of vertex `(x, z)`: its place in its row's span, or the sentinel.
+    /// Buffer index of vertex `(x, z)` (column `x` of kept row `z`): its place in its row's
+    /// span, or the sentinel.
     #[inline]
     pub fn index(&self, x: u32, z: u32) -> u32 {
         let s = self.spans[z as usize];
@@ -156,7 +168,8 @@ impl OceanGrid {
         (self.coord(0), self.coord(self.n - 1))
     }
 
-    /// Grid corners `(x, z)` of triangle `t` (cell-major: two per cell, cells row by row).
+    /// Corners `(x, z)` (column, kept row) of triangle `t` (cell-major: two per cell, cells
+    /// row by row).
     #[inline]
     pub fn corners(&self, t: usize) -> [(u32, u32); 3] {
         // 32-bit division: at most 2 * 8191^2 < 2^31 triangles, and it is far cheaper than
@@ -246,18 +259,32 @@ impl OceanGrid {
         Self::build_where(scene, |_, _| true)
     }
 
-    /// Builds the grid, storing in each row the hull of the columns `(x, z)` that `needed`
-    /// accepts, with the scene's stage 1 for their heights.
+    /// Builds the grid with every row, storing in each row the hull of the columns `(x, z)`
+    /// that `needed` accepts, with the scene's stage 1 for their heights.
     pub fn build_where(scene: &Scene, needed: impl Fn(u32, u32) -> bool + Sync) -> Self {
         let n = scene.ocean.n;
-        let l = scene.ocean.l;
-        let ranges: Vec<(u32, u32)> = (0..n)
-            .into_par_iter()
-            .map(|z| match (0..n).find(|&x| needed(x, z)) {
+        Self::build_rows(scene, (0..n).collect(), |z| {
+            let z = z as u32;
+            match (0..n).find(|&x| needed(x, z)) {
                 Some(lo) => (lo, (lo..n).rev().find(|&x| needed(x, z)).unwrap_or(lo) + 1),
                 None => (0, 0),
-            })
-            .collect();
+            }
+        })
+    }
+
+    /// Builds the grid over the grid rows `rows` (ascending, the first and the last among
+    /// them), storing columns `hull(r)` (`lo..hi`) of kept row `r`, with the scene's stage 1
+    /// for their heights.
+    pub fn build_rows(
+        scene: &Scene,
+        rows: Vec<u32>,
+        hull: impl Fn(usize) -> (u32, u32) + Sync,
+    ) -> Self {
+        let n = scene.ocean.n;
+        let l = scene.ocean.l;
+        debug_assert!(rows.first() == Some(&0) && rows.last() == Some(&(n - 1)));
+        debug_assert!(rows.windows(2).all(|w| w[0] < w[1]));
+        let ranges: Vec<(u32, u32)> = (0..rows.len()).into_par_iter().map(&hull).collect();
         let mut spans = Vec::with_capacity(n as usize);
         let mut offset = 0u32;
         for (lo, hi) in ranges {
@@ -267,6 +294,7 @@ impl OceanGrid {
         OceanGrid {
             n,
             l,
+            rows,
             spans,
             coords: coords(n, l),
             stage1: Some(Stage1::new(scene)),
@@ -420,6 +448,7 @@ mod tests {
             let grid = OceanGrid {
                 n,
                 l: 10.0,
+                rows: (0..n).collect(),
                 spans,
                 coords: coords(n, 10.0),
                 stage1: None,

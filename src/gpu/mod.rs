@@ -131,7 +131,7 @@ fn ocean_buffers(grid: &OceanGrid) -> (Vec<f32>, Vec<u32>) {
             pos.extend_from_slice(&[
                 grid.coord(x),
                 heights[span.offset as usize + k],
-                grid.coord(z as u32),
+                grid.row_coord(z),
             ]);
         }
     }

@@ -11,6 +11,9 @@ use std::time::{Duration, Instant};
 pub struct Counters {
     pub vertices_shaded: u64,
     pub vertices_culled: u64,
+    /// Grid vertices in the rows level of detail left out (`ocean.lod`; 0 without it).
+    #[serde(default)]
+    pub vertices_left_out: u64,
     pub triangles_in: u64,
     pub triangles_culled: u64,
     /// Set-up triangles dropped for facing ([`Cull::Back`](super::draw::Cull)).
@@ -49,6 +52,7 @@ impl Counters {
     pub fn add(&mut self, o: &Counters) {
         self.vertices_shaded += o.vertices_shaded;
         self.vertices_culled += o.vertices_culled;
+        self.vertices_left_out += o.vertices_left_out;
         self.triangles_in += o.triangles_in;
         self.triangles_culled += o.triangles_culled;
         self.triangles_backface += o.triangles_backface;

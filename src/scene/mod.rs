@@ -141,6 +141,11 @@ pub struct Ocean {
     pub chop: f32,
     /// Stage-1 height modulation `y *= base + range * ofNoise(0.005x, 0.005z)`.
     pub height_mod: [f32; 2],
+    /// Level of detail: far grid rows are left out while the kept rows stay at most this
+    /// many pixels apart on screen (flat-sea estimate, [`lod_rows`]); 0 keeps every row.
+    ///
+    /// [`lod_rows`]: crate::geometry::lod_rows
+    pub lod: f32,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -124,6 +124,7 @@ impl Scene {
         float_in("ocean.l", o.l, 1.0e-3, 1.0e6)?;
         float_in("ocean.t0", o.t0, -1.0e5, 1.0e5)?;
         float_in("ocean.chop", o.chop, 0.0, 100.0)?;
+        float_in("ocean.lod", o.lod, 0.0, 64.0)?;
         floats_in("ocean.height_mod", &o.height_mod, -100.0, 100.0)?;
 
         let w = &self.waves;
