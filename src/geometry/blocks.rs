@@ -38,12 +38,6 @@ impl BlockMask {
         BlockMask { blocks, visible }
     }
 
-    /// Whether vertex `(x, z)` of an `n`-vertex grid feeds a block that may be seen.
-    pub fn vertex_needed(&self, x: u32, z: u32, n: u32) -> bool {
-        let next = (z + 1 < n).then_some(z + 1);
-        self.vertex_needed_in(x, Self::block_rows(z.checked_sub(1), z, next, n), n)
-    }
-
     /// The block rows (inclusive) holding the cells of the vertices of grid row `z` whose
     /// neighbouring kept rows are `prev` and `next` (none at the grid's edge; `z - 1` and
     /// `z + 1` with every row kept): their cells span the grid rows from `prev` to `next`.
@@ -60,7 +54,8 @@ impl BlockMask {
         else {
             return false;
         };
-        // Plain loops: `RangeInclusive` iteration made the grid's build three times slower.
+        // Half-open ranges: `RangeInclusive` iterates slower (measured when the build asked
+        // this of every vertex).
         for bz in bz0..bz1 + 1 {
             for bx in bx0..bx1 + 1 {
                 if self.visible[(bz * self.blocks + bx) as usize] {
@@ -70,9 +65,7 @@ impl BlockMask {
         }
         false
     }
-}
 
-impl BlockMask {
     /// The hull `lo..hi` of the columns `x` of an `n`-vertex grid row for which
     /// [`BlockMask::vertex_needed_in`] holds, found from the blocks alone; `(0, 0)` if none.
     pub fn row_span(&self, rows: Option<(u32, u32)>, n: u32) -> (u32, u32) {
@@ -121,14 +114,16 @@ mod tests {
 
     #[test]
     fn vertices_are_needed_where_a_block_around_them_is_seen() {
-        // The culling rule written out: vertex (x, z) is needed when one of the cells it is a
-        // corner of (x - 1 or x, z - 1 or z, inside the grid) lies in a seen block.
+        // The culling rule written out, every row kept: vertex (x, z) is needed when one of
+        // the cells it is a corner of (x - 1 or x, z - 1 or z, inside the grid) lies in a
+        // seen block.
         let mut rng = Rng::new(5);
         for _ in 0..40 {
             let n = 2 + (rng.uniform(0.0, 100.0) as u32);
             let p = rng.uniform(0.0, 1.0);
             let mask = random_mask(&mut rng, n, p);
             let cells = |v: u32| [v.checked_sub(1), (v + 1 < n).then_some(v)];
+            let next = |z: u32| (z + 1 < n).then_some(z + 1);
             for z in 0..n {
                 for x in 0..n {
                     let want = cells(z).iter().flatten().any(|&cz| {
@@ -136,7 +131,8 @@ mod tests {
                             mask.visible[((cz / BLOCK) * mask.blocks + cx / BLOCK) as usize]
                         })
                     });
-                    assert_eq!(mask.vertex_needed(x, z, n), want, "n {n} ({x}, {z})");
+                    let rows = BlockMask::block_rows(z.checked_sub(1), z, next(z), n);
+                    assert_eq!(mask.vertex_needed_in(x, rows, n), want, "n {n} ({x}, {z})");
                 }
             }
         }

@@ -107,10 +107,9 @@ mod tests {
     use super::*;
     use crate::scene::{Preset, Scene};
 
-    fn rows_for(lod: f32, sets: &[&str]) -> (Scene, Camera, Vec<u32>) {
-        let mut all: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        all.push(format!("ocean.lod={lod}"));
-        let scene = Scene::preset_with_overrides(Preset::Original, &all).unwrap();
+    fn rows_for(lod: f32) -> (Scene, Camera, Vec<u32>) {
+        let set = [format!("ocean.lod={lod}")];
+        let scene = Scene::preset_with_overrides(Preset::Original, &set).unwrap();
         let camera = Camera::new(&scene);
         let rows = lod_rows(&scene, &camera);
         (scene, camera, rows)
@@ -118,7 +117,7 @@ mod tests {
 
     #[test]
     fn lod_zero_keeps_every_row() {
-        let (scene, _, rows) = rows_for(0.0, &[]);
+        let (scene, _, rows) = rows_for(0.0);
         assert_eq!(rows, (0..scene.ocean.n).collect::<Vec<_>>());
     }
 
@@ -126,7 +125,7 @@ mod tests {
     fn kept_rows_are_aligned_strides_within_the_spacing() {
         let mut counts = Vec::new();
         for lod in [0.1, 0.25, 0.5, 1.0, 4.0] {
-            let (scene, camera, rows) = rows_for(lod, &[]);
+            let (scene, camera, rows) = rows_for(lod);
             let n = scene.ocean.n;
             assert_eq!((rows[0], *rows.last().unwrap()), (0, n - 1));
             for w in rows.windows(2) {
@@ -156,7 +155,7 @@ mod tests {
         // More detail kept for smaller lod; at lod 0.25 the near rows (high z, in front of
         // the camera) are all kept and the far ones thinned.
         assert!(counts.windows(2).all(|c| c[0] >= c[1]), "{counts:?}");
-        let (_, _, rows) = rows_for(0.25, &[]);
+        let (_, _, rows) = rows_for(0.25);
         let kept = |a: u32, b: u32| rows.iter().filter(|&&r| r >= a && r < b).count();
         assert_eq!(kept(1400, 1500), 100, "near rows all kept");
         // The farthest rows are under a sixth of a pixel apart (0.036 to 0.052): every fourth.
