@@ -18,7 +18,7 @@
 use super::camera::Camera;
 use super::ocean::{displacement_bounds, grid_coord};
 use crate::scene::Scene;
-use glam::{Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 
 /// Most rows one cell may span.
@@ -34,10 +34,8 @@ pub fn lod_rows(scene: &Scene, camera: &Camera) -> Vec<u32> {
     if lod <= 0.0 || n < 3 {
         return (0..n).collect();
     }
-    let spacing: Vec<f32> = (0..n)
-        .into_par_iter()
-        .map(|z| row_spacing(scene, camera, z))
-        .collect();
+    let view = View::new(scene, camera);
+    let spacing: Vec<f32> = (0..n).into_par_iter().map(|z| view.spacing(z)).collect();
     // Largest power-of-two stride each row allows on its own.
     let allows = |z: u32| {
         let p = spacing[z as usize];
@@ -66,40 +64,64 @@ pub fn lod_rows(scene: &Scene, camera: &Camera) -> Vec<u32> {
     rows
 }
 
-/// The spacing of grid row `z` (module documentation): largest over [`SAMPLES`] points
-/// across the row that may be in view (padded by the largest displacement); 0 where none
-/// is, infinite where such a point or its neighbours are at or behind the eye plane.
-fn row_spacing(scene: &Scene, camera: &Camera, z: u32) -> f32 {
-    let (n, l) = (scene.ocean.n, scene.ocean.l);
-    let (w, h) = (scene.frame.width as f32, scene.frame.height as f32);
-    let m = camera.proj * camera.view;
-    let (vpad, hpad) = displacement_bounds(scene);
-    let pz = grid_coord(n, l, z);
-    let dz = l / n as f32;
-    let screen = |p: Vec3| {
-        let c = m * p.extend(1.0);
-        (c.w > 0.0).then(|| Vec2::new(c.x / c.w * 0.5 * w, c.y / c.w * 0.5 * h))
-    };
-    let mut most = 0.0f32;
-    for k in 0..=SAMPLES {
-        let px = grid_coord(n, l, k * (n - 1) / SAMPLES);
-        let p = Vec3::new(px, 0.0, pz);
-        let pad = Vec3::new(hpad, vpad, hpad);
-        if !camera.may_see_box(p - pad, p + pad) {
-            continue;
-        }
-        let ahead = (screen(p), screen(p + Vec3::new(0.0, 0.0, dz)));
-        match (ahead, screen(p + Vec3::new(dz, 0.0, 0.0))) {
-            // The step across the row's projected line (the row runs from `a` to `along`).
-            ((Some(a), Some(b)), Some(along)) => {
-                let d = (along - a).normalize_or_zero();
-                let step = b - a;
-                most = most.max((step.x * d.y - step.y * d.x).abs());
-            }
-            _ => return f32::INFINITY,
+/// What a row's spacing depends on, for one frame.
+struct View<'a> {
+    camera: &'a Camera,
+    /// Projection times view.
+    m: Mat4,
+    /// Half the frame's width and height, in pixels.
+    half: Vec2,
+    /// The largest displacement, per axis (a rest point's box of reach).
+    pad: Vec3,
+    n: u32,
+    l: f32,
+}
+
+impl<'a> View<'a> {
+    fn new(scene: &Scene, camera: &'a Camera) -> Self {
+        let (vpad, hpad) = displacement_bounds(scene);
+        View {
+            camera,
+            m: camera.proj * camera.view,
+            half: Vec2::new(scene.frame.width as f32, scene.frame.height as f32) * 0.5,
+            pad: Vec3::new(hpad, vpad, hpad),
+            n: scene.ocean.n,
+            l: scene.ocean.l,
         }
     }
-    most
+
+    /// Window position in pixels (from the centre), or `None` at or behind the eye plane.
+    fn screen(&self, p: Vec3) -> Option<Vec2> {
+        let c = self.m * p.extend(1.0);
+        (c.w > 0.0).then(|| Vec2::new(c.x, c.y) / c.w * self.half)
+    }
+
+    /// The spacing of grid row `z` (module documentation): largest over [`SAMPLES`] points
+    /// across the row that may be in view (padded by the largest displacement); 0 where
+    /// none is, infinite where such a point or its neighbours are at or behind the eye plane.
+    fn spacing(&self, z: u32) -> f32 {
+        let (n, l) = (self.n, self.l);
+        let pz = grid_coord(n, l, z);
+        let dz = l / n as f32;
+        let mut most = 0.0f32;
+        for k in 0..=SAMPLES {
+            let p = Vec3::new(grid_coord(n, l, k * (n - 1) / SAMPLES), 0.0, pz);
+            if !self.camera.may_see_box(p - self.pad, p + self.pad) {
+                continue;
+            }
+            let ahead = (self.screen(p), self.screen(p + Vec3::new(0.0, 0.0, dz)));
+            match (ahead, self.screen(p + Vec3::new(dz, 0.0, 0.0))) {
+                // The step across the row's projected line (the row runs from `a` to `along`).
+                ((Some(a), Some(b)), Some(along)) => {
+                    let d = (along - a).normalize_or_zero();
+                    let step = b - a;
+                    most = most.max((step.x * d.y - step.y * d.x).abs());
+                }
+                _ => return f32::INFINITY,
+            }
+        }
+        most
+    }
 }
 
 #[cfg(test)]
@@ -145,7 +167,7 @@ mod tests {
                     // power-of-two stride).
                     let stride = if last { s.next_power_of_two() } else { s } as f32;
                     for r in z..=next {
-                        let p = row_spacing(&scene, &camera, r);
+                        let p = View::new(&scene, &camera).spacing(r);
                         assert!(stride * p <= lod, "lod {lod}: row {r}, spacing {p}");
                     }
                 }

@@ -254,22 +254,10 @@ impl OceanGrid {
         })
     }
 
-    /// Builds the grid and applies stage 1 at time `t0` to every vertex.
+    /// Builds the grid with every row and vertex, stage 1 at time `t0` for the heights.
     pub fn build(scene: &Scene) -> Self {
-        Self::build_where(scene, |_, _| true)
-    }
-
-    /// Builds the grid with every row, storing in each row the hull of the columns `(x, z)`
-    /// that `needed` accepts, with the scene's stage 1 for their heights.
-    pub fn build_where(scene: &Scene, needed: impl Fn(u32, u32) -> bool + Sync) -> Self {
         let n = scene.ocean.n;
-        Self::build_rows(scene, (0..n).collect(), |z| {
-            let z = z as u32;
-            match (0..n).find(|&x| needed(x, z)) {
-                Some(lo) => (lo, (lo..n).rev().find(|&x| needed(x, z)).unwrap_or(lo) + 1),
-                None => (0, 0),
-            }
-        })
+        Self::build_rows(scene, (0..n).collect(), |_| (0, n))
     }
 
     /// Builds the grid over the grid rows `rows` (ascending, the first and the last among
@@ -285,7 +273,7 @@ impl OceanGrid {
         debug_assert!(rows.first() == Some(&0) && rows.last() == Some(&(n - 1)));
         debug_assert!(rows.windows(2).all(|w| w[0] < w[1]));
         let ranges: Vec<(u32, u32)> = (0..rows.len()).into_par_iter().map(&hull).collect();
-        let mut spans = Vec::with_capacity(n as usize);
+        let mut spans = Vec::with_capacity(rows.len());
         let mut offset = 0u32;
         for (lo, hi) in ranges {
             spans.push(RowSpan { lo, hi, offset });
