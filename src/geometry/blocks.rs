@@ -2,7 +2,8 @@
 //!
 //! A block's box is its rest extent padded by [`displacement_bounds`]; a block whose box lies
 //! wholly outside a frustum plane can produce no visible triangle. A vertex is shaded when any
-//! block around it may be seen; every triangle of a culled block is then dropped by setup.
+//! block around it may be seen (each row stores the hull of those, [`BlockMask::row_span`]);
+//! every triangle of a culled block is then dropped by setup.
 
 use super::camera::Camera;
 use super::ocean::{displacement_bounds, grid_coord};
@@ -45,29 +46,10 @@ impl BlockMask {
         cell_blocks(prev, z, next, n)
     }
 
-    /// Whether column `x` of a row whose cells lie in block rows `rows`
-    /// ([`BlockMask::block_rows`]) feeds a block that may be seen.
-    #[inline]
-    pub fn vertex_needed_in(&self, x: u32, rows: Option<(u32, u32)>, n: u32) -> bool {
-        let xn = (x + 1 < n).then_some(x + 1);
-        let (Some((bx0, bx1)), Some((bz0, bz1))) = (cell_blocks(x.checked_sub(1), x, xn, n), rows)
-        else {
-            return false;
-        };
-        // Half-open ranges: `RangeInclusive` iterates slower (measured when the build asked
-        // this of every vertex).
-        for bz in bz0..bz1 + 1 {
-            for bx in bx0..bx1 + 1 {
-                if self.visible[(bz * self.blocks + bx) as usize] {
-                    return true;
-                }
-            }
-        }
-        false
-    }
-
-    /// The hull `lo..hi` of the columns `x` of an `n`-vertex grid row for which
-    /// [`BlockMask::vertex_needed_in`] holds, found from the blocks alone; `(0, 0)` if none.
+    /// The hull `lo..hi` of the columns `x` of an `n`-vertex grid row whose cells lie in
+    /// block rows `rows` ([`BlockMask::block_rows`]) that feed a block that may be seen
+    /// (their cells `x - 1` and `x` in those rows), found from the blocks alone; `(0, 0)` if
+    /// none.
     pub fn row_span(&self, rows: Option<(u32, u32)>, n: u32) -> (u32, u32) {
         let Some((bz0, bz1)) = rows else {
             return (0, 0);
@@ -112,6 +94,18 @@ mod tests {
         BlockMask { blocks, visible }
     }
 
+    /// The rule per vertex, the specification [`BlockMask::row_span`] is held to: column `x`
+    /// of a row whose cells lie in block rows `rows` is needed when one of its cells (`x - 1`
+    /// or `x`, inside the grid) in those rows lies in a seen block.
+    fn vertex_needed_in(mask: &BlockMask, x: u32, rows: Option<(u32, u32)>, n: u32) -> bool {
+        let xn = (x + 1 < n).then_some(x + 1);
+        let (Some((bx0, bx1)), Some((bz0, bz1))) = (cell_blocks(x.checked_sub(1), x, xn, n), rows)
+        else {
+            return false;
+        };
+        (bz0..=bz1).any(|bz| (bx0..=bx1).any(|bx| mask.visible[(bz * mask.blocks + bx) as usize]))
+    }
+
     #[test]
     fn vertices_are_needed_where_a_block_around_them_is_seen() {
         // The culling rule written out, every row kept: vertex (x, z) is needed when one of
@@ -132,7 +126,11 @@ mod tests {
                         })
                     });
                     let rows = BlockMask::block_rows(z.checked_sub(1), z, next(z), n);
-                    assert_eq!(mask.vertex_needed_in(x, rows, n), want, "n {n} ({x}, {z})");
+                    assert_eq!(
+                        vertex_needed_in(&mask, x, rows, n),
+                        want,
+                        "n {n} ({x}, {z})"
+                    );
                 }
             }
         }
@@ -141,7 +139,7 @@ mod tests {
     #[test]
     fn row_spans_are_the_hull_of_the_needed_columns() {
         // Every row, with its neighbouring kept rows up to 16 rows away: the span found from
-        // the blocks is the hull of the columns `vertex_needed_in` accepts.
+        // the blocks is the hull of the columns the per-vertex rule accepts.
         let mut rng = Rng::new(8);
         let mut nonempty = 0;
         for _ in 0..60 {
@@ -154,7 +152,7 @@ mod tests {
                 let next = Some(z + step(&mut rng)).filter(|&v| v < n);
                 let rows = BlockMask::block_rows(prev, z, next, n);
                 let needed: Vec<u32> = (0..n)
-                    .filter(|&x| mask.vertex_needed_in(x, rows, n))
+                    .filter(|&x| vertex_needed_in(&mask, x, rows, n))
                     .collect();
                 let want = match (needed.first(), needed.last()) {
                     (Some(&lo), Some(&hi)) => (lo, hi + 1),

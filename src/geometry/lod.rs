@@ -148,7 +148,7 @@ mod tests {
         let mut counts = Vec::new();
         for lod in [0.1, 0.25, 0.5, 1.0, 4.0] {
             let (scene, camera, rows) = rows_for(lod);
-            let n = scene.ocean.n;
+            let (n, view) = (scene.ocean.n, View::new(&scene, &camera));
             assert_eq!((rows[0], *rows.last().unwrap()), (0, n - 1));
             for w in rows.windows(2) {
                 let (z, next) = (w[0], w[1]);
@@ -167,7 +167,7 @@ mod tests {
                     // power-of-two stride).
                     let stride = if last { s.next_power_of_two() } else { s } as f32;
                     for r in z..=next {
-                        let p = View::new(&scene, &camera).spacing(r);
+                        let p = view.spacing(r);
                         assert!(stride * p <= lod, "lod {lod}: row {r}, spacing {p}");
                     }
                 }
