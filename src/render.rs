@@ -106,13 +106,17 @@ impl Geometry {
         let (grid, clouds) = rayon::join(
             || {
                 let rows = lod_rows(scene, &camera);
-                // The block rows of each kept row's cells (up to the kept rows beside it).
-                let blocks: Vec<_> = (0..rows.len())
-                    .map(|r| {
-                        let prev = r.checked_sub(1).map(|p| rows[p]);
-                        BlockMask::block_rows(prev, rows[r], rows.get(r + 1).copied(), n)
-                    })
-                    .collect();
+                // The block rows of each kept row's cells (up to the kept rows beside it),
+                // which only culling asks about.
+                let blocks: Vec<_> = match cull {
+                    true => (0..rows.len())
+                        .map(|r| {
+                            let prev = r.checked_sub(1).map(|p| rows[p]);
+                            BlockMask::block_rows(prev, rows[r], rows.get(r + 1).copied(), n)
+                        })
+                        .collect(),
+                    false => Vec::new(),
+                };
                 let hull = |r: usize| match cull {
                     true => mask.row_span(blocks[r], n),
                     false => (0, n),
@@ -400,7 +404,7 @@ impl Prepared {
         });
         let mut counters = Counters::default();
         let stored = geo.grid.stored_count();
-        let kept = geo.grid.rows.len() * geo.grid.n as usize;
+        let kept = geo.grid.kept_vertex_count();
         counters.vertices_culled =
             (kept - stored + geo.clouds.scene_vertex_count() - clouds.len()) as u64;
         counters.vertices_left_out = (geo.grid.vertex_count() - kept) as u64;

@@ -96,6 +96,11 @@ impl OceanGrid {
         self.n as usize * self.n as usize
     }
 
+    /// Number of vertices of the kept rows (every column), stored or culled.
+    pub fn kept_vertex_count(&self) -> usize {
+        self.rows.len() * self.n as usize
+    }
+
     /// Number of stored vertices (the sentinel not counted).
     pub fn stored_count(&self) -> usize {
         self.stored as usize
