@@ -791,38 +791,106 @@ fn rasterize_samples<const COUNT: bool, const N: usize>(
     dirty: &mut Dirty,
     hidden: impl Fn(i32, i32) -> bool,
 ) {
-    let n = N;
     let width = vis.width as usize;
     let deltas = SampleDeltas::<N>::new(s, &vis.pattern);
-    let plane = s.depth_plane();
+    let test = PixelTest::<N>::new(s, &deltas, r);
     if s.is_small() && s.max_x - s.min_x < 8 {
         // At most 3x3 tiles, which the caller found not all hidden: every covered sample.
-        for_each_sample_small(s, &deltas, |x, y, j, es| {
-            let cell = (y as usize * width + x as usize) * n + j;
-            depth_test::<COUNT>(vis, cell, x, y, plane.depth(es), r, c, dirty);
+        for_each_pixel_samples_small(s, &deltas, |x, y, mask, e| {
+            let cell = (y as usize * width + x as usize) * N;
+            test.run::<COUNT>(vis, cell, x, y, mask, e, c, dirty);
         });
         return;
     }
     for_each_pixel(s, deltas.reach, s.min_y, s.max_y, hidden, |x, y, e| {
-        let cell = (y as usize * width + x as usize) * n;
+        let cell = (y as usize * width + x as usize) * N;
+        let mut mask = 0u32;
         for (j, es) in deltas.samples(e).enumerate() {
-            if s.inside(es) {
-                depth_test::<COUNT>(vis, cell + j, x, y, plane.depth(es), r, c, dirty);
-            }
+            mask |= (s.inside(es) as u32) << j;
+        }
+        if mask != 0 {
+            test.run::<COUNT>(vis, cell, x, y, mask, e, c, dirty);
         }
     });
 }
 
-/// The covered samples of a [`Setup::is_small`] triangle whose pixel box is at most 8 wide,
-/// as [`rasterize_samples`]'s general loop finds them (pixel by pixel, samples in pattern
-/// order): per row and sample, the eight pixels' edge values in `i32` lanes (exact: under
-/// 2^24 at the centres, the sample offsets add under 2^20), the covered ones read from the
-/// lanes' masks. `f(x, y, sample, edge values)`.
+/// The depth tests of one pixel's covered samples for [`rasterize_samples`]: the same
+/// depths as [`DepthPlane::depth`] of each sample's edge values (their sums with the
+/// sample deltas are integers under 2^53, so adding them in `f64` is exact), the pixel's
+/// counters and its tile's mark taken once rather than per sample.
+struct PixelTest<const N: usize> {
+    plane: super::setup::DepthPlane,
+    /// Per sample, edges 1 and 2's deltas from the centre.
+    d1: [f64; N],
+    d2: [f64; N],
+    r: PrimRef,
+}
+
+impl<const N: usize> PixelTest<N> {
+    #[inline(always)]
+    fn new(s: &Setup, deltas: &SampleDeltas<N>, r: PrimRef) -> Self {
+        PixelTest {
+            plane: s.depth_plane(),
+            d1: deltas.delta.map(|d| d[1] as f64),
+            d2: deltas.delta.map(|d| d[2] as f64),
+            r,
+        }
+    }
+
+    /// Depth of sample `j` from the centre's edges 1 and 2 in `f64`.
+    #[inline(always)]
+    fn depth(&self, e1: f64, e2: f64, j: usize) -> f32 {
+        self.plane.depth_at(e1 + self.d1[j], e2 + self.d2[j])
+    }
+
+    /// Tests the samples of `mask` (bit `j`: sample `j` is covered) of the pixel `(x, y)`
+    /// whose first cell is `cell`, from the centre's edge values `e`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // one pixel's every input, inlined into its loops
+    fn run<const COUNT: bool>(
+        &self,
+        vis: &VisBuffer,
+        cell: usize,
+        x: i32,
+        y: i32,
+        mask: u32,
+        e: [i64; 3],
+        c: &mut Counters,
+        dirty: &mut Dirty,
+    ) {
+        let (e1, e2) = (e[1] as f64, e[2] as f64);
+        let mut passed = false;
+        let mut rejected = 0;
+        for j in 0..N {
+            if mask & (1 << j) != 0 {
+                if vis.test(cell + j, self.depth(e1, e2, j), self.r) {
+                    passed = true;
+                } else {
+                    rejected += 1;
+                }
+                if COUNT {
+                    vis.counts.add(cell + j);
+                }
+            }
+        }
+        c.fragments += mask.count_ones() as u64;
+        c.depth_rejected += rejected;
+        if passed && !COUNT {
+            dirty.mark(vis.tile(x, y));
+        }
+    }
+}
+
+/// The pixels of a [`Setup::is_small`] triangle whose pixel box is at most 8 wide that have
+/// a covered sample, as [`rasterize_samples`]'s general loop finds them (pixel by pixel):
+/// per row and sample, the eight pixels' edge values in `i32` lanes (exact: under 2^24 at
+/// the centres, the sample offsets add under 2^20), the covered ones read from the lanes'
+/// masks. `f(x, y, covered samples (bit j: sample j), centre's edge values)`.
 #[inline(always)]
-fn for_each_sample_small<const N: usize>(
+fn for_each_pixel_samples_small<const N: usize>(
     s: &Setup,
     deltas: &SampleDeltas<N>,
-    mut f: impl FnMut(i32, i32, usize, [i64; 3]),
+    mut f: impl FnMut(i32, i32, u32, [i64; 3]),
 ) {
     let edges = s.edges_from(s.min_x, s.min_y);
     let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
@@ -842,12 +910,12 @@ fn for_each_sample_small<const N: usize>(
         }
         while any != 0 {
             let px = any.trailing_zeros();
-            for (j, (b, dj)) in bits.iter().zip(d).enumerate() {
-                if b & (1 << px) != 0 {
-                    let e = [0, 1, 2].map(|k| row[k] + px as i64 * edges[k].step_x + dj[k]);
-                    f(s.min_x + px as i32, py, j, e);
-                }
+            let mut mask = 0;
+            for (j, b) in bits.iter().enumerate() {
+                mask |= (b >> px & 1) << j;
             }
+            let e = [0, 1, 2].map(|k| row[k] + px as i64 * edges[k].step_x);
+            f(s.min_x + px as i32, py, mask, e);
             any &= any - 1;
         }
         step(&mut row, &edges, |e| e.step_y);
@@ -948,7 +1016,11 @@ mod tests {
         let pattern = SamplePattern::standard(N as u32);
         let mut small = 0;
         for _ in 0..20_000 {
-            let pos = small_triangle(rng);
+            let mut pos = small_triangle(rng);
+            // A sloped depth plane, so that the per-pixel depths are checked.
+            for p in &mut pos {
+                p.z = rng.uniform(0.0, 1.0);
+            }
             let Ok(s) = Setup::with_samples(pos, 24, 16, &pattern) else {
                 continue;
             };
@@ -966,7 +1038,19 @@ mod tests {
                 assert!(s.max_x - s.min_x < 8, "{s:?}");
                 small += 1;
                 let mut lanes = Vec::new();
-                for_each_sample_small(&s, &deltas, |x, y, j, e| lanes.push((x, y, j, e)));
+                let test = PixelTest::<N>::new(&s, &deltas, 0);
+                let plane = s.depth_plane();
+                for_each_pixel_samples_small(&s, &deltas, |x, y, mask, e| {
+                    assert_ne!(mask, 0, "({x}, {y}): a pixel without a covered sample");
+                    for (j, es) in deltas.samples(e).enumerate() {
+                        // The per-pixel depths are the plane's at each sample, bit for bit.
+                        let z = test.depth(e[1] as f64, e[2] as f64, j);
+                        assert_eq!(z.to_bits(), plane.depth(es).to_bits(), "({x}, {y}) {j}");
+                        if mask & (1 << j) != 0 {
+                            lanes.push((x, y, j, es));
+                        }
+                    }
+                });
                 assert_eq!(lanes, general, "{N} samples, {s:?}");
             }
         }

@@ -142,7 +142,14 @@ impl DepthPlane {
     /// Window depth from the three (unbiased) edge values at a sample.
     #[inline(always)]
     pub fn depth(&self, e: [i64; 3]) -> f32 {
-        (self.z0 + e[1] as f64 * self.dz1 + e[2] as f64 * self.dz2) as f32
+        self.depth_at(e[1] as f64, e[2] as f64)
+    }
+
+    /// [`DepthPlane::depth`] from edges 1 and 2's values, already in `f64` (the rasterizer
+    /// adds sample deltas to them there, exactly).
+    #[inline(always)]
+    pub fn depth_at(&self, e1: f64, e2: f64) -> f32 {
+        (self.z0 + e1 * self.dz1 + e2 * self.dz2) as f32
     }
 }
 
