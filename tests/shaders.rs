@@ -728,3 +728,46 @@ fn ocean_and_cloud_shaders_in_lanes_equal_one_fragment_at_a_time() {
     assert_eq!(checked, 2 * shaders.len() * 36);
     assert!(lit > 100 && foamy > 100, "lit {lit}, foamy {foamy}");
 }
+
+#[test]
+fn stage_one_height_by_hand() {
+    // ofApp::gerstnerWave as SCENE.md writes it ("Displacement, stage 1"), term by term with
+    // the same ofNoise calls, at a few points and a clock off zero: the stage's own form
+    // (one division for the five wavelengths, the rotation hoisted) agrees.
+    use stormsea::geometry::Stage1;
+    use stormsea::noise::{of_noise1, of_noise2, of_noise3};
+    let mut scene = Preset::Original.scene();
+    scene.ocean.t0 = 0.75;
+    let stage1 = Stage1::new(&scene);
+    let w = &scene.waves;
+    let tau = std::f32::consts::TAU;
+    for (x, z) in [
+        (0.0f32, 0.0f32),
+        (120.5, -75.25),
+        (-640.0, 310.0),
+        (999.0, -999.0),
+    ] {
+        let t = scene.ocean.t0;
+        let mut y = 0.0f32;
+        for j in 0..w.amplitude.len() {
+            let lambda = w.wavelength[j] * (0.9 + 0.6 * of_noise2(0.01 * x, 0.01 * z));
+            let k = tau / lambda;
+            let phase = of_noise1(0.1 * j as f32) * tau;
+            let angle = of_noise2(0.02 * x, 0.02 * z) * 0.2;
+            let d = Vec2::from(w.direction[j]);
+            let dir = Vec2::new(
+                d.x * angle.cos() - d.y * angle.sin(),
+                d.x * angle.sin() + d.y * angle.cos(),
+            );
+            let a = w.amplitude[j] * (0.8 + 0.4 * of_noise2(0.01 * x, 0.01 * z));
+            y += a * (k * dir.dot(Vec2::new(x, z)) - w.speed[j] * t + phase).sin();
+        }
+        let amp = 1.0 + 2.0 * of_noise3(0.1 * x, 0.1 * z, 0.5 * t);
+        let lambda_c = 10.0 + 5.0 * of_noise2(0.05 * x, 0.05 * z);
+        y += amp * (tau / lambda_c * (x + z) - 10.0 * t).sin();
+        let hm = scene.ocean.height_mod;
+        y *= hm[0] + hm[1] * of_noise2(0.005 * x, 0.005 * z);
+        let got = stage1.height(x, z);
+        assert!(close(got, y, 2e-4), "({x}, {z}): {got} vs {y}");
+    }
+}

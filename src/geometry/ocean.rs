@@ -373,9 +373,10 @@ impl Stage1 {
         let angle = of_noise2_lanes(c(0.02) * x, c(0.02) * z) * c(0.2);
         let (sa, ca) = sin_cos_poly(angle);
         let mut y = c(0.0);
+        // k = 2pi / (lambda_j (0.9 + 0.6 n1)): one division for the five waves.
+        let inv_jitter = c(1.0) / (c(0.9) + c(0.6) * n1);
         for &(a, lambda, speed, d, phase) in &self.waves {
-            let lambda = c(lambda) * (c(0.9) + c(0.6) * n1);
-            let k = c(TAU) / lambda;
+            let k = c(TAU / lambda) * inv_jitter;
             let (dx, dz) = (c(d.x), c(d.y));
             let dir = V2::new(dx * ca - dz * sa, dx * sa + dz * ca);
             let a = c(a) * (c(0.8) + c(0.4) * n1);

@@ -222,6 +222,7 @@ pub fn displace_lanes<L: Lane>(
     // smoothNoise(p.xz * scale + offset) at this row: only the x coordinate varies.
     let s = r.s.noise_lanes(&nz.s, x * c(0.003));
     let steep = c(0.15) + c(0.1) * r.steep.noise_lanes(&nz.steep, x * c(0.008));
+    let qw = steep * c(0.2);
     let mut out = V3::new(x, y, zl);
     let mut tangent = V3::new(c(1.0), c(0.0), c(0.0));
     let mut binormal = V3::new(c(0.0), c(0.0), c(1.0));
@@ -235,27 +236,32 @@ pub fn displace_lanes<L: Lane>(
         let angle = r.angle[i].noise_lanes(&nz.angle[i], x * c(0.008) + c(fi)) * c(0.15);
         let (sa, ca) = sin_cos_poly(angle);
         let (dx, dy) = (c(w.direction.x), c(w.direction.y));
-        let dir = V2::new(dx * ca - dy * sa, dx * sa + dy * ca).normalize();
+        // normalize(d rotated by angle): a rotation keeps the length, so this divides by
+        // |d| (the wave's, once) instead of a square root and a division per vertex.
+        let inv_len = c(1.0 / w.direction.length());
+        let dir = V2::new((dx * ca - dy * sa) * inv_len, (dx * sa + dy * ca) * inv_len);
         let na = r.amp[i].noise_lanes(&nz.amp[i], x * c(0.006) + c(5.0 * fi));
         let a = c(w.amplitude) * (c(0.9) + c(0.2) * na);
         let theta = k * dir.dot(V2::new(x, zl)) - speed * c(t) + phase;
-        let q = steep / (k * a * c(5.0));
         let (sn, cs) = theta.sin_cos();
-        out.x = out.x + q * a * dir.x * cs;
-        out.z = out.z + q * a * dir.y * cs;
+        // Q = steep/(k A 5) enters only as Q A = steep lambda/(5 2pi) and Q W = steep/5
+        // (W = k A): the same terms without two divisions.
+        let qa = steep * lambda * c(1.0 / (5.0 * TAU));
+        out.x = out.x + qa * dir.x * cs;
+        out.z = out.z + qa * dir.y * cs;
         out.y = out.y + a * sn;
         let wa = k * a;
         tangent = tangent
             + V3::new(
-                -q * dir.x * dir.x * wa * sn,
+                -qw * dir.x * dir.x * sn,
                 dir.x * wa * cs,
-                -q * dir.x * dir.y * wa * sn,
+                -qw * dir.x * dir.y * sn,
             );
         binormal = binormal
             + V3::new(
-                -q * dir.x * dir.y * wa * sn,
+                -qw * dir.x * dir.y * sn,
                 dir.y * wa * cs,
-                -q * dir.y * dir.y * wa * sn,
+                -qw * dir.y * dir.y * sn,
             );
     }
     if u.chop != 0.0 {
