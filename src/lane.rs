@@ -181,7 +181,7 @@ pub trait Lane:
     fn sin(self) -> Self {
         self.sin_cos().0
     }
-    /// `floor` for `|x| < 2^31` (larger values are not used by the shaders).
+    /// IEEE `floor`, the same bits in every lane type.
     fn floor(self) -> Self;
     fn abs(self) -> Self;
     /// Lane by lane `table[idx & 15]`: in registers for AVX2 (two permutes and a blend),
@@ -363,9 +363,14 @@ impl Lane for F8 {
     }
     #[inline(always)]
     fn floor(self) -> Self {
-        // wide's floor calls libm per lane without SSE4.1; truncate and step down instead.
+        // wide's floor calls libm per lane without SSE4.1; truncate and step down instead,
+        // then make it IEEE floor everywhere, as the AVX lanes' rounding instruction is:
+        // -0.0 keeps its sign, and NaN and values from 2^23 (whole already) are themselves.
         let t = self.trunc_int().round_float();
-        t - (self.simd_lt(t) & f32x8::splat(1.0))
+        let t = (t - (self.simd_lt(t) & f32x8::splat(1.0))) | (self & f32x8::splat(-0.0));
+        self.abs()
+            .simd_lt(f32x8::splat(8_388_608.0))
+            .select(t, self)
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -665,10 +670,25 @@ mod tests {
 
     #[test]
     fn f8_floor_matches_scalar() {
-        let v = [-2.5f32, -2.0, -0.25, 0.0, 0.3, 1.0, 7.99, -1e-7];
-        let f = Lane::floor(F8::new(v)).to_array();
-        for k in 0..8 {
-            assert_eq!(f[k], v[k].floor(), "{}", v[k]);
+        // IEEE floor bit for bit, -0.0, NaN and the large values (whole already) included.
+        for v in [
+            [-2.5f32, -2.0, -0.25, 0.0, 0.3, 1.0, 7.99, -1e-7],
+            [
+                -0.0,
+                f32::NAN,
+                3e9,
+                -3e9,
+                8388609.5,
+                -8388607.5,
+                f32::INFINITY,
+                -1e30,
+            ],
+        ] {
+            let f = Lane::floor(F8::new(v)).to_array();
+            for k in 0..8 {
+                assert_eq!(f[k].to_bits(), v[k].floor().to_bits(), "{}", v[k]);
+                assert_eq!(crate::math::floor(v[k]).to_bits(), v[k].floor().to_bits());
+            }
         }
     }
 

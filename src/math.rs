@@ -6,7 +6,8 @@
 pub fn floor(x: f32) -> f32 {
     if x.abs() < 2.147_483_6e9 {
         let i = x as i32;
-        let f = i as f32;
+        // (-0.0 and the negatives above -1 keep their sign, as IEEE floor's -0.0 does.)
+        let f = (i as f32).copysign(x);
         if x < f {
             f - 1.0
         } else {
@@ -42,9 +43,9 @@ mod tests {
     #[test]
     fn floor_matches_std() {
         for v in [
-            -2.5f32, -2.0, -0.0, 0.0, 0.3, 1.0, 7.99, -1e-8, 3.0e9, -3.0e9,
+            -2.5f32, -2.0, -0.0, 0.0, 0.3, 1.0, 7.99, -1e-8, 3.0e9, -3.0e9, -0.5, 8388609.0,
         ] {
-            assert_eq!(floor(v), v.floor(), "{v}");
+            assert_eq!(floor(v).to_bits(), v.floor().to_bits(), "{v}");
         }
     }
 }

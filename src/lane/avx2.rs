@@ -96,15 +96,14 @@ fn trunc_int(x: __m256) -> __m256i {
     })
 }
 
-/// wide's SSE2 `round_ties_even`: through `cvtps2dq`, keeping `x` where that overflows.
+/// Rounding to the nearest whole number, ties to even: for the non-negative arguments of
+/// `sin_cos` the same as wide's SSE2 `round_ties_even` (through `cvtps2dq`, keeping `x`
+/// where that overflows), in one instruction.
 #[inline(always)]
 fn round_ties_even(x: __m256) -> __m256 {
-    avx!({
-        let mi = _mm256_cvtps_epi32(x);
-        let f = _mm256_cvtepi32_ps(mi);
-        let over = _mm256_cmpeq_epi32(mi, _mm256_set1_epi32(i32::MIN));
-        select(_mm256_castsi256_ps(over), x, f)
-    })
+    avx!(_mm256_round_ps::<
+        { _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC },
+    >(x))
 }
 
 impl Lane for F8Avx {
@@ -278,10 +277,8 @@ impl Lane for F8Avx {
     }
     #[inline(always)]
     fn floor(self) -> Self {
-        // wide's F8 floor in super: truncate, then step down where that rounded up.
-        let t = avx!(_mm256_cvtepi32_ps(trunc_int(self.0)));
-        let up = avx!(_mm256_cmp_ps::<_CMP_LT_OQ>(self.0, t));
-        F8Avx(avx!(_mm256_sub_ps(t, and(up, splat(1.0)))))
+        // One instruction; F8's emulation gives the same bits for every input.
+        F8Avx(avx!(_mm256_floor_ps(self.0)))
     }
     #[inline(always)]
     fn abs(self) -> Self {

@@ -108,15 +108,11 @@ fn trunc_int(x: __m512) -> __m512i {
     })
 }
 
-/// wide's SSE2 `round_ties_even`: through `cvtps2dq`, keeping `x` where that overflows.
+/// Rounding to the nearest whole number, ties to even (exceptions suppressed): for the
+/// non-negative arguments of `sin_cos` the same as wide's SSE2 `round_ties_even`.
 #[inline(always)]
 fn round_ties_even(x: __m512) -> __m512 {
-    avx!({
-        let mi = _mm512_cvtps_epi32(x);
-        let f = _mm512_cvtepi32_ps(mi);
-        let over = _mm512_cmpeq_epi32_mask(mi, _mm512_set1_epi32(i32::MIN));
-        select(over, x, f)
-    })
+    avx!(_mm512_roundscale_ps::<0x08>(x))
 }
 
 impl Neg for F16Avx512 {
@@ -278,10 +274,8 @@ impl Lane for F16Avx512 {
     }
     #[inline(always)]
     fn floor(self) -> Self {
-        // wide's F8 floor: truncate, then step down where that rounded up.
-        let t = avx!(_mm512_cvtepi32_ps(trunc_int(self.0)));
-        let up = avx!(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, t));
-        F16Avx512(avx!(_mm512_mask_sub_ps(t, up, t, splat(1.0))))
+        // Round down, exceptions suppressed: IEEE floor, as the other lane types give it.
+        F16Avx512(avx!(_mm512_roundscale_ps::<0x09>(self.0)))
     }
     #[inline(always)]
     fn abs(self) -> Self {
