@@ -771,3 +771,18 @@ fn stage_one_height_by_hand() {
         assert!(close(got, y, 2e-4), "({x}, {z}): {got} vs {y}");
     }
 }
+
+#[test]
+fn zero_amplitude_wave_is_nan_as_in_the_shader() {
+    // ocean.vert divides by k A 5: with an amplitude of 0, Q is infinite and Q A is NaN, so
+    // the GPU path draws no ocean; the CPU path keeps that rather than a finite limit.
+    let mut scene = Preset::Original.scene();
+    scene.waves.amplitude[4] = 0.0;
+    let u = OceanVertexUniforms::new(&scene, Mat4::IDENTITY, Mat4::IDENTITY, -1000.0, 1000.0);
+    let (p, n) = displace(&u, Vec3::new(120.0, 0.0, -75.0));
+    assert!(p.x.is_nan() && p.z.is_nan() && n.is_nan(), "{p} {n}");
+    scene.waves.amplitude[4] = 0.8;
+    let u = OceanVertexUniforms::new(&scene, Mat4::IDENTITY, Mat4::IDENTITY, -1000.0, 1000.0);
+    let (p, n) = displace(&u, Vec3::new(120.0, 0.0, -75.0));
+    assert!(p.is_finite() && n.is_finite(), "{p} {n}");
+}

@@ -245,8 +245,13 @@ pub fn displace_lanes<L: Lane>(
         let theta = k * dir.dot(V2::new(x, zl)) - speed * c(t) + phase;
         let (sn, cs) = theta.sin_cos();
         // Q = steep/(k A 5) enters only as Q A = steep lambda/(5 2pi) and Q W = steep/5
-        // (W = k A): the same terms without two divisions.
-        let qa = steep * lambda * c(1.0 / (5.0 * TAU));
+        // (W = k A): the same terms without two divisions. A wave of amplitude 0 makes Q
+        // infinite and both products NaN in the shader (no ocean on the GPU), and so here.
+        let (qa, qw) = if w.amplitude == 0.0 {
+            (c(f32::NAN), c(f32::NAN))
+        } else {
+            (steep * lambda * c(1.0 / (5.0 * TAU)), qw)
+        };
         out.x = out.x + qa * dir.x * cs;
         out.z = out.z + qa * dir.y * cs;
         out.y = out.y + a * sn;
