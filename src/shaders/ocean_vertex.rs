@@ -21,6 +21,9 @@ pub struct Wave {
     pub wavelength: f32,
     pub speed: f32,
     pub direction: Vec2,
+    /// `1 / |direction|`, which normalizes the direction after its rotation (a rotation
+    /// keeps the length).
+    pub inv_length: f32,
 }
 
 /// The value-noise tables of each call site.
@@ -129,11 +132,15 @@ impl OceanVertexUniforms {
     pub fn new(scene: &Scene, view: Mat4, proj: Mat4, lo: f32, hi: f32) -> Self {
         let w = &scene.waves;
         let waves: Vec<Wave> = (0..w.amplitude.len())
-            .map(|i| Wave {
-                amplitude: w.amplitude[i],
-                wavelength: w.wavelength[i],
-                speed: w.speed[i],
-                direction: Vec2::from(w.direction[i]),
+            .map(|i| {
+                let direction = Vec2::from(w.direction[i]);
+                Wave {
+                    amplitude: w.amplitude[i],
+                    wavelength: w.wavelength[i],
+                    speed: w.speed[i],
+                    direction,
+                    inv_length: 1.0 / direction.length(),
+                }
             })
             .collect();
         let noise = VertexNoise::new(scene.noise.hash, waves.len(), lo, hi);
@@ -238,7 +245,7 @@ pub fn displace_lanes<L: Lane>(
         let (dx, dy) = (c(w.direction.x), c(w.direction.y));
         // normalize(d rotated by angle): a rotation keeps the length, so this divides by
         // |d| (the wave's, once) instead of a square root and a division per vertex.
-        let inv_len = c(1.0 / w.direction.length());
+        let inv_len = c(w.inv_length);
         let dir = V2::new((dx * ca - dy * sa) * inv_len, (dx * sa + dy * ca) * inv_len);
         let na = r.amp[i].noise_lanes(&nz.amp[i], x * c(0.006) + c(5.0 * fi));
         let a = c(w.amplitude) * (c(0.9) + c(0.2) * na);
