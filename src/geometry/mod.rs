@@ -27,8 +27,8 @@ impl crate::pipeline::Indices for OceanGrid {
     fn fill(&self, start: usize, out: &mut [[u32; 3]]) {
         OceanGrid::fill_triangles(self, start, out)
     }
-    fn dropped_run(&self, start: usize, end: usize) -> bool {
-        OceanGrid::dropped_run(self, start, end)
+    fn live_runs(&self, start: usize, end: usize, each: &mut dyn FnMut(usize, usize)) {
+        OceanGrid::live_runs(self, start, end, each)
     }
 }
 

@@ -236,27 +236,33 @@ impl OceanGrid {
         }
     }
 
-    /// Whether every triangle of `start..end` has a dropped corner (maps to the sentinel).
-    /// Conservative: a row's cells that may hold a triangle with all corners stored lie in
-    /// `max(lo, lo') - 1 ..= min(hi, hi') - 1` of its two rows' spans (none when either
-    /// span is empty), and a run touching none of them is dropped whole.
-    pub fn dropped_run(&self, start: usize, end: usize) -> bool {
+    /// The parts of `start..end` that may hold a triangle with all corners stored, as runs
+    /// passed to `each` in order; every other triangle of the run has a dropped corner (maps
+    /// to the sentinel). Conservative: a row's cells that may hold such a triangle lie in
+    /// `max(lo, lo') - 1 ..= min(hi, hi') - 1` of its two rows' spans (none when either span
+    /// is empty).
+    pub fn live_runs(&self, start: usize, end: usize, each: &mut dyn FnMut(usize, usize)) {
         if start >= end {
-            return true;
+            return;
         }
         let cells = (self.n - 1) as usize;
-        let (first, last) = (start / 2, (end - 1) / 2);
-        (first / cells..=last / cells).all(|cz| {
+        for cz in start / 2 / cells..=(end - 1) / 2 / cells {
             let (r0, r1) = (self.spans[cz], self.spans[cz + 1]);
             if r0.is_empty() || r1.is_empty() {
-                return true;
+                continue;
             }
-            let c0 = first.max(cz * cells) - cz * cells;
-            let c1 = last.min(cz * cells + cells - 1) - cz * cells;
-            let lo = r0.lo.max(r1.lo) as i64 - 1;
-            let hi = r0.hi.min(r1.hi) as i64 - 1;
-            hi < lo || (c1 as i64) < lo || (c0 as i64) > hi
-        })
+            let lo = (r0.lo.max(r1.lo) as usize).saturating_sub(1);
+            let hi = (r0.hi.min(r1.hi) as usize).saturating_sub(1).min(cells - 1);
+            if hi < lo {
+                continue;
+            }
+            // The row's triangles in those cells (two per cell), within the run.
+            let row = 2 * cz * cells;
+            let (a, b) = ((row + 2 * lo).max(start), (row + 2 * hi + 2).min(end));
+            if a < b {
+                each(a, b);
+            }
+        }
     }
 
     /// Builds the grid with every row and vertex, stage 1 at time `t0` for the heights.
@@ -414,13 +420,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn dropped_runs_hold_only_triangles_with_a_dropped_corner() {
-        // Random spans per row (some empty, some the whole row), random runs: a run called
-        // dropped has a sentinel corner in every triangle, and runs inside empty rows are
-        // found dropped.
+    fn live_runs_leave_out_only_triangles_with_a_dropped_corner() {
+        // Random spans per row (some empty, some the whole row), random runs: the live runs
+        // are ordered, disjoint and inside the run; every triangle outside them has a
+        // sentinel corner, and every triangle with all corners stored is inside one.
         let mut rng = crate::geometry::rng::Rng::new(9);
         let n = 40u32;
-        let mut found = 0;
+        let (mut left_out, mut kept) = (0, 0);
         for _ in 0..200 {
             let mut offset = 0;
             let spans: Vec<RowSpan> = (0..n)
@@ -453,22 +459,27 @@ mod tests {
                 let start = rng.uniform(0.0, total as f32) as usize;
                 let len = rng.uniform(1.0, 200.0) as usize;
                 let end = (start + len).min(total);
-                let brute = (start..end).all(|t| grid.triangle(t).contains(&grid.sentinel()));
-                if grid.dropped_run(start, end) {
-                    assert!(
-                        brute,
-                        "run {start}..{end} has a triangle with all corners stored"
-                    );
-                    found += 1;
+                let mut live = vec![false; end - start];
+                let mut last = start;
+                grid.live_runs(start, end, &mut |a, b| {
+                    assert!(last <= a && a < b && b <= end, "{a}..{b} in {start}..{end}");
+                    last = b;
+                    live[a - start..b - start].fill(true);
+                });
+                for (t, &l) in (start..end).zip(&live) {
+                    let dropped = grid.triangle(t).contains(&grid.sentinel());
+                    if !l {
+                        assert!(dropped, "{t} left out with all corners stored");
+                        left_out += 1;
+                    } else if !dropped {
+                        kept += 1;
+                    }
                 }
             }
-            // A run within one row whose lower row is empty is dropped.
-            if let Some(z) = (0..n - 1).find(|&z| grid.spans[z as usize].is_empty()) {
-                let cells = (n - 1) as usize;
-                let t0 = 2 * z as usize * cells;
-                assert!(grid.dropped_run(t0, t0 + 2 * cells));
-            }
         }
-        assert!(found > 500, "{found} dropped runs");
+        assert!(
+            left_out > 50_000 && kept > 50_000,
+            "{left_out} left out, {kept} kept"
+        );
     }
 }

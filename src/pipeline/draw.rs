@@ -19,12 +19,14 @@ pub trait Indices: Sync {
         }
     }
 
-    /// Whether every triangle of `start..end` is known to use a vertex the vertex stage
-    /// dropped (so clipping culls each of them). `false` when unsure; sources that drop
-    /// vertices in a pattern (the ocean's culled rows) answer for whole runs cheaply.
-    fn dropped_run(&self, start: usize, end: usize) -> bool {
-        let _ = (start, end);
-        false
+    /// The parts of `start..end` that may hold triangles clipping would not cull for a
+    /// vertex the vertex stage dropped, as runs passed to `each` in order (every other
+    /// triangle of the run uses such a vertex). By default the whole run; sources that drop
+    /// vertices in a pattern (the ocean's culled rows and columns) leave those out cheaply.
+    fn live_runs(&self, start: usize, end: usize, each: &mut dyn FnMut(usize, usize)) {
+        if start < end {
+            each(start, end);
+        }
     }
 }
 

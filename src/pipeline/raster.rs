@@ -425,30 +425,31 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool>(
     o: &mut RasterOut,
 ) {
     let draw = &draws[ch.draw];
-    if draw.indices.dropped_run(ch.start, ch.end) {
-        // Every triangle would be culled for its dropped vertex: count them so, unfetched.
-        let n = (ch.end - ch.start) as u64;
-        o.counters.triangles_in += n;
-        o.counters.triangles_culled += n;
-        return;
-    }
     let mut batch = [[0u32; 3]; triage::MAX];
-    for b0 in (ch.start..ch.end).step_by(batch.len()) {
-        let batch = &mut batch[..(ch.end - b0).min(triage::MAX)];
-        draw.indices.fill(b0, batch);
-        // The batch's culled and hidden triangles end here (the profiler's fragment
-        // counts test no depth).
-        let fates = triage::triage(draw.vertices, batch, vis, !COUNT);
-        let c = &mut o.counters;
-        c.triangles_in += fates.culled + fates.hidden;
-        c.triangles_culled += fates.culled;
-        c.triangles_hidden += fates.hidden;
-        for k in fates.each_work() {
-            let r = triangle_ref(base + b0 + k);
-            raster_triangle::<COUNT, RASTER>(draw, ch.draw, batch[k], r, vis, o);
+    let mut live = 0;
+    draw.indices.live_runs(ch.start, ch.end, &mut |start, end| {
+        live += end - start;
+        for b0 in (start..end).step_by(batch.len()) {
+            let batch = &mut batch[..(end - b0).min(triage::MAX)];
+            draw.indices.fill(b0, batch);
+            // The batch's culled and hidden triangles end here (the profiler's fragment
+            // counts test no depth).
+            let fates = triage::triage(draw.vertices, batch, vis, !COUNT);
+            let c = &mut o.counters;
+            c.triangles_in += fates.culled + fates.hidden;
+            c.triangles_culled += fates.culled;
+            c.triangles_hidden += fates.hidden;
+            for k in fates.each_work() {
+                let r = triangle_ref(base + b0 + k);
+                raster_triangle::<COUNT, RASTER>(draw, ch.draw, batch[k], r, vis, o);
+            }
+            vis.refresh(&mut o.dirty);
         }
-        vis.refresh(&mut o.dirty);
-    }
+    });
+    // The rest use a dropped vertex: culled, unfetched.
+    let dropped = (ch.end - ch.start - live) as u64;
+    o.counters.triangles_in += dropped;
+    o.counters.triangles_culled += dropped;
 }
 
 /// Clips, sets up and rasterizes triangle `r` (vertex indices `tri`), which the front end
