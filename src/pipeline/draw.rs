@@ -232,7 +232,7 @@ impl<'a> Prims<'a> {
 
     /// Draw number, window positions and varyings (padded to [`MAX_VARYINGS`]) of the three
     /// corners (of a primitive that the rasterizer kept, so all three are in window form).
-    #[inline]
+    #[inline(always)]
     pub fn fetch(&self, r: PrimRef) -> (usize, [Vec4; 3], [[f32; MAX_VARYINGS]; 3]) {
         if is_clipped(r) {
             let c = self.clipped_tri(r);

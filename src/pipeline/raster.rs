@@ -375,7 +375,7 @@ pub fn raster(
                 if vis.counts.is_on() {
                     raster_chunk::<true, true>(draws, bases[ch.draw], ch, vis, &mut o);
                 } else {
-                    raster_chunk::<false, true>(draws, bases[ch.draw], ch, vis, &mut o);
+                    raster_chunk_fast(draws, bases[ch.draw], ch, vis, &mut o);
                 }
                 if probe.trace {
                     o.spans.push(Span::since("raster chunk", t, None));
@@ -415,8 +415,33 @@ pub fn setup_only(
         })
 }
 
+/// [`raster_chunk`] without fragment counts, compiled for AVX2 where the CPU has it (the
+/// same operations; the wider encodings only save instructions).
+fn raster_chunk_fast(
+    draws: &[Draw<'_>],
+    base: usize,
+    ch: &Chunk,
+    vis: &VisBuffer,
+    o: &mut RasterOut,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn avx2(draws: &[Draw<'_>], base: usize, ch: &Chunk, vis: &VisBuffer, o: &mut RasterOut) {
+            raster_chunk::<false, true>(draws, base, ch, vis, o)
+        }
+        if crate::lane::has_avx2() {
+            // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
+            unsafe { avx2(draws, base, ch, vis, o) };
+            return;
+        }
+    }
+    raster_chunk::<false, true>(draws, base, ch, vis, o)
+}
+
 /// Rasterizes one chunk, refreshing the coarse bounds of the tiles it wrote to after every
 /// batch (so that later triangles, on any thread, can skip what it hides).
+#[inline(always)]
 fn raster_chunk<const COUNT: bool, const RASTER: bool>(
     draws: &[Draw<'_>],
     base: usize,
@@ -725,7 +750,7 @@ fn depth_test<const COUNT: bool>(
 
 /// Every covered sample of the triangle outside `hidden` tiles, depth-tested: one sample per
 /// pixel at its centre. `COUNT`: also count fragments per sample (for the profiler's maps).
-#[inline]
+#[inline(always)]
 fn rasterize<const COUNT: bool>(
     vis: &VisBuffer,
     s: &Setup,

@@ -275,6 +275,8 @@ struct Scratch {
 /// first and shaded draw by draw in batches of up to [`BATCH`] (a shader in lanes shades a
 /// batch at once), then the samples take their colours.
 /// `maps`: per pixel of the span, the winning triangle's area and the output class, to fill.
+/// Compiled for AVX2 where the CPU has it (the same operations; the wider encodings only
+/// save instructions).
 #[allow(clippy::too_many_arguments)]
 fn shade_span(
     prims: &Prims<'_>,
@@ -288,6 +290,43 @@ fn shade_span(
     store: Store,
     only: Only,
     maps: Option<(&mut [f32], &mut [u8])>,
+) -> (u64, u64, u64) {
+    let args = (
+        prims, vis, background, sh, scratch, y, x0, out, store, only, maps,
+    );
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn avx2(args: SpanArgs<'_, '_>) -> (u64, u64, u64) {
+            shade_span_in(args)
+        }
+        if crate::lane::has_avx2() {
+            // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
+            return unsafe { avx2(args) };
+        }
+    }
+    shade_span_in(args)
+}
+
+/// [`shade_span`]'s arguments.
+type SpanArgs<'a, 'p> = (
+    &'a Prims<'p>,
+    &'a VisBuffer,
+    Background<'a>,
+    &'a mut Shader,
+    &'a mut Scratch,
+    u32,
+    u32,
+    &'a mut [[u8; 3]],
+    Store,
+    Only,
+    Option<(&'a mut [f32], &'a mut [u8])>,
+);
+
+/// [`shade_span`]'s body.
+#[inline(always)]
+fn shade_span_in(
+    (prims, vis, background, sh, scratch, y, x0, out, store, only, maps): SpanArgs<'_, '_>,
 ) -> (u64, u64, u64) {
     let n = vis.samples();
     let per = store.per_pixel(n);
@@ -449,6 +488,7 @@ fn find_jobs<const N: usize>(
 /// Shades the jobs `batch` (of one draw) of a span of row `y` from `x0`, storing each
 /// one's colour and its primitive's area.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn run_batch(
     prims: &Prims<'_>,
     sh: &mut Shader,
@@ -511,6 +551,7 @@ impl Shader {
     /// quad, and the shader given them all at once ([`FragmentShader::shade_many`]).
     ///
     /// [`FragmentShader::shade_many`]: super::FragmentShader::shade_many
+    #[inline(always)]
     pub(super) fn shade_many(
         &mut self,
         prims: &Prims<'_>,
@@ -545,7 +586,7 @@ impl Shader {
 
     /// Sets primitive `r` up (unless it is the one kept) and interpolates its varyings and
     /// their derivatives at pixel `(x, y)`; counts one shader run.
-    #[inline]
+    #[inline(always)]
     fn interpolate(&mut self, prims: &Prims<'_>, r: PrimRef, x: u32, y: u32) -> Interpolated {
         self.invocations += 1;
         if self.cached.r != r {
