@@ -772,27 +772,73 @@ fn rasterize<const COUNT: bool>(
         fragment(s.min_x, s.min_y, [0, 1, 2].map(|k| s.edge_at(k, sx, sy)));
     } else if s.is_small() {
         // At most 3x3 tiles, which the caller found not all hidden: test every pixel.
-        for_each_pixel_small(s, fragment);
+        for_each_pixel_narrow(s, |_, _| false, fragment);
+    } else if s.is_narrow() {
+        // At most 8 pixels wide and taller: wave faces seen from the front are mostly such
+        // slivers.
+        for_each_pixel_narrow(s, hidden, fragment);
     } else {
         for_each_pixel(s, s.min_edge, s.min_y, s.max_y, hidden, fragment);
     }
 }
 
-/// [`for_each_pixel`] for a [`Setup::is_small`] triangle (one sample per pixel), the same
-/// pixels in the same order: each row's eight edge values in `i32` lanes (exact: they stay
-/// below 2^24 so near the corners), the covered pixels read from the lanes' mask. Far water
-/// is mostly such triangles, and solving each row's run costs divisions this does not.
+/// The lanes (pixels `x0 + l` of a row, `l < 8`) in each of the up to three coarse tiles
+/// they span, as bit masks (`live` leaves out lanes past the box), and the first tile's
+/// column.
 #[inline(always)]
-fn for_each_pixel_small(s: &Setup, mut f: impl FnMut(i32, i32, [i64; 3])) {
+fn tile_lanes(x0: i32, live: u32) -> ([u32; 3], i32) {
+    // Lane l is in tile ((x0 & 3) + l) >> 2 of the row's first.
+    let o = (x0 & ((1 << TILE_BITS) - 1)) as u32;
+    let first = (1 << (4 - o)) - 1;
+    let second = ((1 << (8 - o)) - 1) & !first;
+    let third = 0xff & !(first | second);
+    ([first & live, second & live, third & live], x0 >> TILE_BITS)
+}
+
+/// The lanes of row `y` outside the coarse tiles where `hidden(x, y)`, from [`tile_lanes`].
+#[inline(always)]
+fn open_lanes(
+    (tiles, tx): ([u32; 3], i32),
+    live: u32,
+    y: i32,
+    hidden: &impl Fn(i32, i32) -> bool,
+) -> u32 {
+    let mut open = live;
+    for (j, lanes) in tiles.into_iter().enumerate() {
+        if lanes != 0 && hidden((tx + j as i32) << TILE_BITS, y) {
+            open &= !lanes;
+        }
+    }
+    open
+}
+
+/// [`for_each_pixel`] for a [`Setup::is_narrow`] triangle (one sample per pixel), the same
+/// pixels in the same order: each row's eight edge values in `i32` lanes (exact, see
+/// `is_narrow`), the covered pixels read from the lanes' mask, less the lanes in tiles where
+/// `hidden` (asked once per row of tiles and tile). Far water and wave faces are mostly such
+/// triangles, and solving each row's run costs divisions this does not.
+#[inline(always)]
+fn for_each_pixel_narrow(
+    s: &Setup,
+    hidden: impl Fn(i32, i32) -> bool,
+    mut f: impl FnMut(i32, i32, [i64; 3]),
+) {
     let edges = s.edges_from(s.min_x, s.min_y);
     let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
-    let live = lane.simd_lt(i32x8::splat(s.max_x - s.min_x + 1));
+    let live = lane
+        .simd_lt(i32x8::splat(s.max_x - s.min_x + 1))
+        .to_bitmask();
+    let tiles = tile_lanes(s.min_x, live);
     let along = edges.map(|e| lane * i32x8::splat(e.step_x as i32));
     let min = s.min_edge.map(|m| i32x8::splat(m as i32));
     let mut row = edges.map(|e| e.origin);
+    let mut open = live;
     for py in s.min_y..=s.max_y {
+        if py == s.min_y || py & ((1 << TILE_BITS) - 1) == 0 {
+            open = open_lanes(tiles, live, py, &hidden);
+        }
         let inside = |k: usize| (i32x8::splat(row[k] as i32) + along[k]).simd_ge(min[k]);
-        let mut bits = (live & inside(0) & inside(1) & inside(2)).to_bitmask();
+        let mut bits = open & (inside(0) & inside(1) & inside(2)).to_bitmask();
         while bits != 0 {
             let px = bits.trailing_zeros() as i64;
             f(
@@ -820,12 +866,18 @@ fn rasterize_samples<const COUNT: bool, const N: usize>(
     let width = vis.width as usize;
     let deltas = SampleDeltas::<N>::new(s, &vis.pattern);
     let test = PixelTest::<N>::new(s, &deltas, r);
-    if s.is_small() && s.max_x - s.min_x < 8 {
-        // At most 3x3 tiles, which the caller found not all hidden: every covered sample.
-        for_each_pixel_samples_small(s, &deltas, |x, y, mask, e| {
+    if s.max_x - s.min_x < 8 && s.is_narrow() {
+        // At most 8 pixels wide (sample positions can widen the box past the corners').
+        let mut pixel = |x: i32, y: i32, mask: u32, e: [i64; 3]| {
             let cell = (y as usize * width + x as usize) * N;
             test.run::<COUNT>(vis, cell, x, y, mask, e, c, dirty);
-        });
+        };
+        if s.is_small() {
+            // At most 3x3 tiles, which the caller found not all hidden: every covered sample.
+            for_each_pixel_samples_narrow(s, &deltas, |_, _| false, pixel);
+        } else {
+            for_each_pixel_samples_narrow(s, &deltas, hidden, &mut pixel);
+        }
         return;
     }
     for_each_pixel(s, deltas.reach, s.min_y, s.max_y, hidden, |x, y, e| {
@@ -907,31 +959,40 @@ impl<const N: usize> PixelTest<N> {
     }
 }
 
-/// The pixels of a [`Setup::is_small`] triangle whose pixel box is at most 8 wide that have
-/// a covered sample, as [`rasterize_samples`]'s general loop finds them (pixel by pixel):
-/// per row and sample, the eight pixels' edge values in `i32` lanes (exact: under 2^24 at
-/// the centres, the sample offsets add under 2^20), the covered ones read from the lanes'
-/// masks. `f(x, y, covered samples (bit j: sample j), centre's edge values)`.
+/// The pixels of a [`Setup::is_narrow`] triangle whose pixel box is at most 8 wide that have
+/// a covered sample, as [`rasterize_samples`]'s general loop finds them (pixel by pixel),
+/// less those in tiles where `hidden` (as in [`for_each_pixel_narrow`]): per row and
+/// sample, the eight pixels' edge values in `i32` lanes (exact, see `is_narrow`), the
+/// covered ones read from the lanes' masks. `f(x, y, covered samples (bit j: sample j),
+/// centre's edge values)`.
 #[inline(always)]
-fn for_each_pixel_samples_small<const N: usize>(
+fn for_each_pixel_samples_narrow<const N: usize>(
     s: &Setup,
     deltas: &SampleDeltas<N>,
+    hidden: impl Fn(i32, i32) -> bool,
     mut f: impl FnMut(i32, i32, u32, [i64; 3]),
 ) {
     let edges = s.edges_from(s.min_x, s.min_y);
     let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
-    let live = lane.simd_lt(i32x8::splat(s.max_x - s.min_x + 1));
+    let live = lane
+        .simd_lt(i32x8::splat(s.max_x - s.min_x + 1))
+        .to_bitmask();
+    let tiles = tile_lanes(s.min_x, live);
     let along = edges.map(|e| lane * i32x8::splat(e.step_x as i32));
     let min = s.min_edge.map(|m| i32x8::splat(m as i32));
     let d = &deltas.delta;
     let mut row = edges.map(|e| e.origin);
+    let mut open = live;
     for py in s.min_y..=s.max_y {
+        if py == s.min_y || py & ((1 << TILE_BITS) - 1) == 0 {
+            open = open_lanes(tiles, live, py, &hidden);
+        }
         let mut bits = [0u32; N];
         let mut any = 0;
         for (b, dj) in bits.iter_mut().zip(d) {
             let inside =
                 |k: usize| (i32x8::splat((row[k] + dj[k]) as i32) + along[k]).simd_ge(min[k]);
-            *b = (live & inside(0) & inside(1) & inside(2)).to_bitmask();
+            *b = open & (inside(0) & inside(1) & inside(2)).to_bitmask();
             any |= *b;
         }
         while any != 0 {
@@ -978,14 +1039,20 @@ mod tests {
         assert_eq!(CLEAR >> 32, ordered(1.0) as u64);
     }
 
-    /// A random triangle up to 7.5 pixels across, on or off a 24x16 target, either winding.
+    /// A random triangle up to 7.5 pixels across, or one in three a sliver up to 7.5 wide
+    /// and 70 tall, on or off a 24x80 target, either winding.
     fn small_triangle(rng: &mut crate::geometry::rng::Rng) -> [glam::Vec4; 3] {
-        let (cx, cy) = (rng.uniform(-6.0, 30.0), rng.uniform(-6.0, 22.0));
+        let (cx, cy) = (rng.uniform(-6.0, 30.0), rng.uniform(-6.0, 86.0));
         let size = rng.uniform(0.0, 7.5);
+        let tall = if rng.uniform(0.0, 3.0) < 1.0 {
+            rng.uniform(1.0, 70.0 / 7.5)
+        } else {
+            1.0
+        };
         [0; 3].map(|_| {
             glam::Vec4::new(
                 cx + rng.uniform(-0.5, 0.5) * size,
-                cy + rng.uniform(-0.5, 0.5) * size,
+                cy + rng.uniform(-0.5, 0.5) * size * tall,
                 0.5,
                 1.0,
             )
@@ -994,14 +1061,15 @@ mod tests {
 
     #[test]
     fn small_and_one_pixel_paths_visit_the_general_paths_pixels() {
-        // Random triangles up to 7 pixels across, anywhere on and off a 24x16 target, in both
-        // windings: the lane path visits exactly the pixels (and edge values) of the general
-        // traversal, in the same order.
+        // Random triangles up to 7 pixels across and slivers up to 70 tall, anywhere on and
+        // off a 24x80 target, in both windings: the lane path visits exactly the pixels (and
+        // edge values) of the general traversal, in the same order, and with tiles hidden
+        // exactly those outside them.
         let mut rng = crate::geometry::rng::Rng::new(7);
-        let mut small = 0;
+        let (mut small, mut tall) = (0, 0);
         for _ in 0..20_000 {
             let pos = small_triangle(&mut rng);
-            let Ok(s) = Setup::new(pos, 24, 16) else {
+            let Ok(s) = Setup::new(pos, 24, 80) else {
                 continue;
             };
             let mut general = Vec::new();
@@ -1009,20 +1077,37 @@ mod tests {
             for_each_pixel(&s, s.min_edge, s.min_y, s.max_y, never, |x, y, e| {
                 general.push((x, y, e))
             });
+            // A random third of the 6x20 coarse tiles hidden.
+            let hidden_tiles: Vec<bool> =
+                (0..6 * 20).map(|_| rng.uniform(0.0, 3.0) < 1.0).collect();
+            let hidden = |x: i32, y: i32| {
+                hidden_tiles[(y >> TILE_BITS) as usize * 6 + (x >> TILE_BITS) as usize]
+            };
+            let mut general_hidden = Vec::new();
+            for_each_pixel(&s, s.min_edge, s.min_y, s.max_y, hidden, |x, y, e| {
+                general_hidden.push((x, y, e))
+            });
             if s.min_x == s.max_x && s.min_y == s.max_y {
                 // The one-pixel path: setup found the centre covered, so it is the one visit.
                 let (sx, sy) = (sample_x(s.min_x), sample_x(s.min_y));
                 let e = [0, 1, 2].map(|k| s.edge_at(k, sx, sy));
                 assert_eq!(general, vec![(s.min_x, s.min_y, e)], "{s:?}");
             }
-            if s.is_small() {
+            if s.is_narrow() {
                 small += 1;
+                tall += (s.max_y - s.min_y >= 8) as usize;
                 let mut lanes = Vec::new();
-                for_each_pixel_small(&s, |x, y, e| lanes.push((x, y, e)));
+                for_each_pixel_narrow(&s, never, |x, y, e| lanes.push((x, y, e)));
                 assert_eq!(lanes, general, "{s:?}");
+                lanes.clear();
+                for_each_pixel_narrow(&s, hidden, |x, y, e| lanes.push((x, y, e)));
+                assert_eq!(lanes, general_hidden, "{s:?}, tiles hidden");
             }
         }
-        assert!(small > 4_000, "{small} small triangles");
+        assert!(
+            small > 4_000 && tall > 1_000,
+            "{small} narrow triangles, {tall} tall"
+        );
     }
 
     #[test]
@@ -1047,7 +1132,7 @@ mod tests {
             for p in &mut pos {
                 p.z = rng.uniform(0.0, 1.0);
             }
-            let Ok(s) = Setup::with_samples(pos, 24, 16, &pattern) else {
+            let Ok(s) = Setup::with_samples(pos, 24, 80, &pattern) else {
                 continue;
             };
             let deltas = SampleDeltas::<N>::new(&s, &pattern);
@@ -1060,13 +1145,12 @@ mod tests {
                     }
                 }
             });
-            if s.is_small() {
-                assert!(s.max_x - s.min_x < 8, "{s:?}");
+            if s.is_narrow() && s.max_x - s.min_x < 8 {
                 small += 1;
                 let mut lanes = Vec::new();
                 let test = PixelTest::<N>::new(&s, &deltas, 0);
                 let plane = s.depth_plane();
-                for_each_pixel_samples_small(&s, &deltas, |x, y, mask, e| {
+                for_each_pixel_samples_narrow(&s, &deltas, never, |x, y, mask, e| {
                     assert_ne!(mask, 0, "({x}, {y}): a pixel without a covered sample");
                     for (j, es) in deltas.samples(e).enumerate() {
                         // The per-pixel depths are the plane's at each sample, bit for bit.
@@ -1078,6 +1162,30 @@ mod tests {
                     }
                 });
                 assert_eq!(lanes, general, "{N} samples, {s:?}");
+                // With a random third of the 6x20 coarse tiles hidden: the general loop's
+                // samples outside them.
+                let hidden_tiles: Vec<bool> =
+                    (0..6 * 20).map(|_| rng.uniform(0.0, 3.0) < 1.0).collect();
+                let hidden = |x: i32, y: i32| {
+                    hidden_tiles[(y >> TILE_BITS) as usize * 6 + (x >> TILE_BITS) as usize]
+                };
+                let mut general_hidden = Vec::new();
+                for_each_pixel(&s, deltas.reach, s.min_y, s.max_y, hidden, |x, y, e| {
+                    for (j, es) in deltas.samples(e).enumerate() {
+                        if s.inside(es) {
+                            general_hidden.push((x, y, j, es));
+                        }
+                    }
+                });
+                lanes.clear();
+                for_each_pixel_samples_narrow(&s, &deltas, hidden, |x, y, mask, e| {
+                    for (j, es) in deltas.samples(e).enumerate() {
+                        if mask & (1 << j) != 0 {
+                            lanes.push((x, y, j, es));
+                        }
+                    }
+                });
+                assert_eq!(lanes, general_hidden, "{N} samples, {s:?}, tiles hidden");
             }
         }
         small

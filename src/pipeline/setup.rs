@@ -17,6 +17,9 @@ use glam::Vec4;
 pub const SUBPIXEL_BITS: u32 = 8;
 /// One pixel in fixed point.
 pub const ONE: i64 = 1 << SUBPIXEL_BITS;
+/// Most rows of a [`Setup::is_narrow`] triangle's pixel box: the lane paths' bound, far above
+/// the sliver triangles of wave faces (8 to 20 rows) that need it.
+pub const NARROW_ROWS: i32 = 64;
 const HALF: i64 = ONE / 2;
 
 /// Where the samples of a pixel lie: the standard multisample positions (Direct3D's and
@@ -378,6 +381,17 @@ impl Setup {
     pub fn is_small(&self) -> bool {
         let span = |v: &[i64; 3]| v.iter().max().unwrap() - v.iter().min().unwrap();
         span(&self.x) <= 7 * ONE && span(&self.y) <= 7 * ONE
+    }
+
+    /// Whether the snapped corners span at most 7 pixels in x and at most `NARROW_ROWS - 1`
+    /// ([`NARROW_ROWS`]) in y: then the pixel box is at most 8 pixels wide and
+    /// `NARROW_ROWS` tall, and every edge value at a pixel centre in it (or a sample of one)
+    /// is below 2^27 in magnitude (a product of a corner difference under 8 pixels and an
+    /// offset under 65, each of 256 steps, twice), so `i32` lanes hold it exactly.
+    #[inline(always)]
+    pub fn is_narrow(&self) -> bool {
+        let span = |v: &[i64; 3]| v.iter().max().unwrap() - v.iter().min().unwrap();
+        span(&self.x) <= 7 * ONE && span(&self.y) <= (NARROW_ROWS as i64 - 1) * ONE
     }
 
     /// Whether unbiased edge values `e` are inside under the fill rule.
