@@ -241,7 +241,23 @@ impl VertexBuffer {
         match self.varyings.get(start..start + MAX_VARYINGS) {
             Some(w) => {
                 let w: &[f32; MAX_VARYINGS] = w.try_into().expect("a slice of MAX_VARYINGS");
-                std::array::from_fn(|k| if k < self.stride { w[k] } else { 0.0 })
+                // The lanes past the stride cleared by a mask from a table: whole-register
+                // ANDs, where choosing lane by lane compiled to a load and a store per lane.
+                const KEEP: [[u32; MAX_VARYINGS]; MAX_VARYINGS + 1] = {
+                    let mut t = [[0; MAX_VARYINGS]; MAX_VARYINGS + 1];
+                    let mut s = 0;
+                    while s <= MAX_VARYINGS {
+                        let mut k = 0;
+                        while k < s {
+                            t[s][k] = !0;
+                            k += 1;
+                        }
+                        s += 1;
+                    }
+                    t
+                };
+                let keep = &KEEP[self.stride.min(MAX_VARYINGS)];
+                std::array::from_fn(|k| f32::from_bits(w[k].to_bits() & keep[k]))
             }
             None => super::draw::padded(self.varyings(i)),
         }
