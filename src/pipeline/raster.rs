@@ -1059,6 +1059,13 @@ mod tests {
         })
     }
 
+    /// A `hidden(x, y)` for the 24x80 target of [`small_triangle`]: a random third of its
+    /// 6x20 coarse tiles hidden.
+    fn random_hidden_tiles(rng: &mut crate::geometry::rng::Rng) -> impl Fn(i32, i32) -> bool {
+        let tiles: Vec<bool> = (0..6 * 20).map(|_| rng.uniform(0.0, 3.0) < 1.0).collect();
+        move |x, y| tiles[(y >> TILE_BITS) as usize * 6 + (x >> TILE_BITS) as usize]
+    }
+
     #[test]
     fn small_and_one_pixel_paths_visit_the_general_paths_pixels() {
         // Random triangles up to 7 pixels across and slivers up to 70 tall, anywhere on and
@@ -1077,14 +1084,9 @@ mod tests {
             for_each_pixel(&s, s.min_edge, s.min_y, s.max_y, never, |x, y, e| {
                 general.push((x, y, e))
             });
-            // A random third of the 6x20 coarse tiles hidden.
-            let hidden_tiles: Vec<bool> =
-                (0..6 * 20).map(|_| rng.uniform(0.0, 3.0) < 1.0).collect();
-            let hidden = |x: i32, y: i32| {
-                hidden_tiles[(y >> TILE_BITS) as usize * 6 + (x >> TILE_BITS) as usize]
-            };
+            let hidden = random_hidden_tiles(&mut rng);
             let mut general_hidden = Vec::new();
-            for_each_pixel(&s, s.min_edge, s.min_y, s.max_y, hidden, |x, y, e| {
+            for_each_pixel(&s, s.min_edge, s.min_y, s.max_y, &hidden, |x, y, e| {
                 general_hidden.push((x, y, e))
             });
             if s.min_x == s.max_x && s.min_y == s.max_y {
@@ -1100,7 +1102,7 @@ mod tests {
                 for_each_pixel_narrow(&s, never, |x, y, e| lanes.push((x, y, e)));
                 assert_eq!(lanes, general, "{s:?}");
                 lanes.clear();
-                for_each_pixel_narrow(&s, hidden, |x, y, e| lanes.push((x, y, e)));
+                for_each_pixel_narrow(&s, &hidden, |x, y, e| lanes.push((x, y, e)));
                 assert_eq!(lanes, general_hidden, "{s:?}, tiles hidden");
             }
         }
@@ -1162,15 +1164,10 @@ mod tests {
                     }
                 });
                 assert_eq!(lanes, general, "{N} samples, {s:?}");
-                // With a random third of the 6x20 coarse tiles hidden: the general loop's
-                // samples outside them.
-                let hidden_tiles: Vec<bool> =
-                    (0..6 * 20).map(|_| rng.uniform(0.0, 3.0) < 1.0).collect();
-                let hidden = |x: i32, y: i32| {
-                    hidden_tiles[(y >> TILE_BITS) as usize * 6 + (x >> TILE_BITS) as usize]
-                };
+                // With random coarse tiles hidden: the general loop's samples outside them.
+                let hidden = random_hidden_tiles(rng);
                 let mut general_hidden = Vec::new();
-                for_each_pixel(&s, deltas.reach, s.min_y, s.max_y, hidden, |x, y, e| {
+                for_each_pixel(&s, deltas.reach, s.min_y, s.max_y, &hidden, |x, y, e| {
                     for (j, es) in deltas.samples(e).enumerate() {
                         if s.inside(es) {
                             general_hidden.push((x, y, j, es));
@@ -1178,7 +1175,7 @@ mod tests {
                     }
                 });
                 lanes.clear();
-                for_each_pixel_samples_narrow(&s, &deltas, hidden, |x, y, mask, e| {
+                for_each_pixel_samples_narrow(&s, &deltas, &hidden, |x, y, mask, e| {
                     for (j, es) in deltas.samples(e).enumerate() {
                         if mask & (1 << j) != 0 {
                             lanes.push((x, y, j, es));
