@@ -125,18 +125,25 @@ fn planes_lanes<L: Lane>([x, y, z, w]: [L; 4]) -> [L; 6] {
 
 /// Classifies a triangle from its vertices' [outcodes](outcode). Only when it
 /// must be clipped are its clip positions (`clip`) and varyings (`vars`) fetched.
+/// (Inlined: the rasterizer calls it for every triangle it sets up, and nearly all are
+/// decided by their outcodes alone.)
+#[inline(always)]
 pub fn classify(
     codes: [u8; 3],
     clip: impl FnOnce() -> [Vec4; 3],
     vars: impl FnOnce() -> [[f32; MAX_VARYINGS]; 3],
 ) -> Clipped {
     match by_codes(codes) {
-        Codes::Culled => return Clipped::Culled,
-        Codes::Inside => return Clipped::Inside,
-        Codes::Clip => {}
+        Codes::Culled => Clipped::Culled,
+        Codes::Inside => Clipped::Inside,
+        Codes::Clip => clip_triangle(clip(), vars()),
     }
-    let pos = clip();
-    let vars = vars();
+}
+
+/// The fan that clipping a triangle (clip positions `pos`, varyings `vars`) to the frustum
+/// leaves.
+#[inline(never)]
+fn clip_triangle(pos: [Vec4; 3], vars: [[f32; MAX_VARYINGS]; 3]) -> Clipped {
     let mut poly: Vec<ClipVertex> = (0..3)
         .map(|i| ClipVertex {
             pos: pos[i],

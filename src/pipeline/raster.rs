@@ -323,6 +323,8 @@ pub struct RasterOut {
     spans: Vec<Span>,
     /// This thread's tiles awaiting a coarse refresh.
     dirty: Dirty,
+    /// A chunk's live runs ([`Indices::live_runs`](super::Indices::live_runs)), reused.
+    runs: Vec<(usize, usize)>,
 }
 
 impl RasterOut {
@@ -344,6 +346,7 @@ impl RasterOut {
             counters: Counters::default(),
             spans: Vec::new(),
             dirty: Dirty::default(),
+            runs: Vec::new(),
         }
     }
 
@@ -452,7 +455,13 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool>(
     let draw = &draws[ch.draw];
     let mut batch = [[0u32; 3]; triage::MAX];
     let mut live = 0;
-    draw.indices.live_runs(ch.start, ch.end, &mut |start, end| {
+    // The runs first, then the work in this function: a closure handed to `live_runs` is a
+    // function of its own, compiled without the caller's AVX2.
+    let mut runs = std::mem::take(&mut o.runs);
+    runs.clear();
+    draw.indices
+        .live_runs(ch.start, ch.end, &mut |start, end| runs.push((start, end)));
+    for &(start, end) in &runs {
         live += end - start;
         for b0 in (start..end).step_by(batch.len()) {
             let batch = &mut batch[..(end - b0).min(triage::MAX)];
@@ -470,7 +479,8 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool>(
             }
             vis.refresh(&mut o.dirty);
         }
-    });
+    }
+    o.runs = runs;
     // The rest use a dropped vertex: culled, unfetched.
     let dropped = (ch.end - ch.start - live) as u64;
     o.counters.triangles_in += dropped;
