@@ -122,7 +122,15 @@ fn grid_batches_match_single_triangles() {
         "culling must drop some vertices"
     );
     let n = g.triangle_count();
-    for (start, len) in [(0, n), (1, 7), (189, 190), (190, 1), (n - 3, 3), (5, 0)] {
+    let mut cases = vec![(0, n), (1, 7), (189, 190), (190, 1), (n - 3, 3), (5, 0)];
+    // Starts all over the grid (odd and even, near every span's ends) and lengths that end
+    // inside, at and past a run of whole cells.
+    for start in (0..n).step_by(37) {
+        for len in [1, 2, 3, 4, 5, 64, 256] {
+            cases.push((start, len.min(n - start)));
+        }
+    }
+    for (start, len) in cases {
         let mut out = vec![[0u32; 3]; len];
         g.fill_triangles(start, &mut out);
         for (k, tri) in out.iter().enumerate() {

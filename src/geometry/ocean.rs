@@ -216,7 +216,22 @@ impl OceanGrid {
                     self.sentinel()
                 }
             };
+            // Cells `cx` with `lo <= cx` and `cx + 1 < hi` have all four corners stored.
+            let (lo, hi) = (r0.lo.max(r1.lo), r0.hi.min(r1.hi));
+            let (base0, base1) = (r0.offset.wrapping_sub(r0.lo), r1.offset.wrapping_sub(r1.lo));
             while cx < cells && k < out.len() {
+                if !odd && cx >= lo && cx + 1 < hi && out.len() - k >= 2 {
+                    // A run of such whole cells: indices by offset, no range tests.
+                    let run = (hi - 1 - cx).min(((out.len() - k) / 2) as u32);
+                    for (x, pair) in (cx..cx + run).zip(out[k..].chunks_exact_mut(2)) {
+                        let (a, c) = (base0.wrapping_add(x), base1.wrapping_add(x));
+                        pair[0] = [a, a + 1, c];
+                        pair[1] = [a + 1, c + 1, c];
+                    }
+                    k += 2 * run as usize;
+                    cx += run;
+                    continue;
+                }
                 let (a, b) = (at(r0, cx), at(r0, cx + 1));
                 let (c, d) = (at(r1, cx), at(r1, cx + 1));
                 if !odd {
