@@ -563,7 +563,7 @@ fn raster_setup<const COUNT: bool, const RASTER: bool>(
     } else {
         by_sample_count!(
             vis.samples(),
-            rasterize_samples::<COUNT>(vis, s, r, c, dirty, hidden)
+            rasterize_samples_fast::<COUNT>(vis, s, r, c, dirty, hidden)
         );
     }
 }
@@ -862,9 +862,43 @@ fn for_each_pixel_narrow(
     }
 }
 
+/// [`rasterize_samples`], built for AVX2 where the CPU has it (out of line: the
+/// multisampled loops are too large to inline into the chunk loop).
+#[inline(always)]
+fn rasterize_samples_fast<const COUNT: bool, const N: usize>(
+    vis: &VisBuffer,
+    s: &Setup,
+    r: PrimRef,
+    c: &mut Counters,
+    dirty: &mut Dirty,
+    hidden: impl Fn(i32, i32) -> bool,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        #[inline(never)]
+        fn avx2<const COUNT: bool, const N: usize>(
+            vis: &VisBuffer,
+            s: &Setup,
+            r: PrimRef,
+            c: &mut Counters,
+            dirty: &mut Dirty,
+            hidden: impl Fn(i32, i32) -> bool,
+        ) {
+            rasterize_samples::<COUNT, N>(vis, s, r, c, dirty, hidden)
+        }
+        if crate::lane::has_avx2() {
+            // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
+            unsafe { avx2::<COUNT, N>(vis, s, r, c, dirty, hidden) };
+            return;
+        }
+    }
+    rasterize_samples::<COUNT, N>(vis, s, r, c, dirty, hidden)
+}
+
 /// [`rasterize`] for several samples per pixel: each sample's edge values are the centre's
 /// plus a constant per sample and edge; pixels are visited where any sample may be inside.
-#[inline]
+#[inline(always)]
 fn rasterize_samples<const COUNT: bool, const N: usize>(
     vis: &VisBuffer,
     s: &Setup,
@@ -878,28 +912,47 @@ fn rasterize_samples<const COUNT: bool, const N: usize>(
     let test = PixelTest::<N>::new(s, &deltas, r);
     if s.max_x - s.min_x < 8 && s.is_narrow() {
         // At most 8 pixels wide (sample positions can widen the box past the corners').
-        let mut pixel = |x: i32, y: i32, mask: u32, e: [i64; 3]| {
-            let cell = (y as usize * width + x as usize) * N;
-            test.run::<COUNT>(vis, cell, x, y, mask, e, c, dirty);
-        };
+        // (The pixel closures inlined by force: on their own they were functions of their
+        // own, called per pixel and built without the AVX2 this is built for.)
+        let cell = |x: i32, y: i32| (y as usize * width + x as usize) * N;
         if s.is_small() {
             // At most 3x3 tiles, which the caller found not all hidden: every covered sample.
-            for_each_pixel_samples_narrow(s, &deltas, |_, _| false, pixel);
+            for_each_pixel_samples_narrow(
+                s,
+                &deltas,
+                |_, _| false,
+                #[inline(always)]
+                |x, y, mask, e| test.run::<COUNT>(vis, cell(x, y), x, y, mask, e, c, dirty),
+            );
         } else {
-            for_each_pixel_samples_narrow(s, &deltas, hidden, &mut pixel);
+            for_each_pixel_samples_narrow(
+                s,
+                &deltas,
+                hidden,
+                #[inline(always)]
+                |x, y, mask, e| test.run::<COUNT>(vis, cell(x, y), x, y, mask, e, c, dirty),
+            );
         }
         return;
     }
-    for_each_pixel(s, deltas.reach, s.min_y, s.max_y, hidden, |x, y, e| {
-        let cell = (y as usize * width + x as usize) * N;
-        let mut mask = 0u32;
-        for (j, es) in deltas.samples(e).enumerate() {
-            mask |= (s.inside(es) as u32) << j;
-        }
-        if mask != 0 {
-            test.run::<COUNT>(vis, cell, x, y, mask, e, c, dirty);
-        }
-    });
+    for_each_pixel(
+        s,
+        deltas.reach,
+        s.min_y,
+        s.max_y,
+        hidden,
+        #[inline(always)]
+        |x, y, e| {
+            let cell = (y as usize * width + x as usize) * N;
+            let mut mask = 0u32;
+            for (j, es) in deltas.samples(e).enumerate() {
+                mask |= (s.inside(es) as u32) << j;
+            }
+            if mask != 0 {
+                test.run::<COUNT>(vis, cell, x, y, mask, e, c, dirty);
+            }
+        },
+    );
 }
 
 /// The depth tests of one pixel's covered samples for [`rasterize_samples`]: the same
