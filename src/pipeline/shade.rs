@@ -369,8 +369,13 @@ fn shade_span_in(
             next += 1;
         }
     }
+    // A plain loop, not `extend` with a closure: that was a function of its own, built
+    // without the AVX2 this is built for.
     color8.clear();
-    color8.extend(color.iter().map(|c| unorm(c.truncate())));
+    color8.resize(color.len(), [0; 3]);
+    for (c8, c) in color8.iter_mut().zip(color.iter()) {
+        *c8 = unorm(c.truncate());
+    }
     // Each sample takes its colour.
     let take = Take {
         slot,
