@@ -376,7 +376,7 @@ pub fn raster(
             |mut o, ch| {
                 let t = std::time::Instant::now();
                 if vis.counts.is_on() {
-                    raster_chunk::<true, true>(draws, bases[ch.draw], ch, vis, &mut o);
+                    raster_chunk::<true, true, i32x8>(draws, bases[ch.draw], ch, vis, &mut o);
                 } else {
                     raster_chunk_fast(draws, bases[ch.draw], ch, vis, &mut o);
                 }
@@ -407,7 +407,7 @@ pub fn setup_only(
         .fold(
             || RasterOut::new(vis),
             |mut o, ch| {
-                raster_chunk::<false, false>(draws, bases[ch.draw], ch, vis, &mut o);
+                raster_chunk::<false, false, i32x8>(draws, bases[ch.draw], ch, vis, &mut o);
                 o
             },
         )
@@ -431,7 +431,7 @@ fn raster_chunk_fast(
     {
         #[target_feature(enable = "avx2")]
         fn avx2(draws: &[Draw<'_>], base: usize, ch: &Chunk, vis: &VisBuffer, o: &mut RasterOut) {
-            raster_chunk::<false, true>(draws, base, ch, vis, o)
+            raster_chunk::<false, true, avx2_lanes::I8Avx>(draws, base, ch, vis, o)
         }
         if crate::lane::has_avx2() {
             // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
@@ -439,13 +439,13 @@ fn raster_chunk_fast(
             return;
         }
     }
-    raster_chunk::<false, true>(draws, base, ch, vis, o)
+    raster_chunk::<false, true, i32x8>(draws, base, ch, vis, o)
 }
 
 /// Rasterizes one chunk, refreshing the coarse bounds of the tiles it wrote to after every
 /// batch (so that later triangles, on any thread, can skip what it hides).
 #[inline(always)]
-fn raster_chunk<const COUNT: bool, const RASTER: bool>(
+fn raster_chunk<const COUNT: bool, const RASTER: bool, V: EdgeLanes>(
     draws: &[Draw<'_>],
     base: usize,
     ch: &Chunk,
@@ -475,7 +475,7 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool>(
             c.triangles_hidden += fates.hidden;
             for k in fates.each_work() {
                 let r = triangle_ref(base + b0 + k);
-                raster_triangle::<COUNT, RASTER>(draw, ch.draw, batch[k], r, vis, o);
+                raster_triangle::<COUNT, RASTER, V>(draw, ch.draw, batch[k], r, vis, o);
             }
             vis.refresh(&mut o.dirty);
         }
@@ -490,7 +490,7 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool>(
 /// Clips, sets up and rasterizes triangle `r` (vertex indices `tri`), which the front end
 /// ([`triage`]) did not cull or show hidden.
 #[inline(always)]
-fn raster_triangle<const COUNT: bool, const RASTER: bool>(
+fn raster_triangle<const COUNT: bool, const RASTER: bool, V: EdgeLanes>(
     draw: &Draw<'_>,
     d: usize,
     tri: [u32; 3],
@@ -513,7 +513,7 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
                 if draw.cull.drops(s.front_facing()) {
                     c.triangles_backface += 1;
                 } else {
-                    raster_setup::<COUNT, RASTER>(vis, &s, r, c, dirty);
+                    raster_setup::<COUNT, RASTER, V>(vis, &s, r, c, dirty);
                 }
             }
         }
@@ -530,7 +530,7 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
                         draw: d as u32,
                         v,
                     });
-                    raster_setup::<COUNT, RASTER>(vis, &s, rk, c, dirty);
+                    raster_setup::<COUNT, RASTER, V>(vis, &s, rk, c, dirty);
                 }
             }
         }
@@ -538,7 +538,7 @@ fn raster_triangle<const COUNT: bool, const RASTER: bool>(
 }
 
 #[inline(always)]
-fn raster_setup<const COUNT: bool, const RASTER: bool>(
+fn raster_setup<const COUNT: bool, const RASTER: bool, V: EdgeLanes>(
     vis: &VisBuffer,
     s: &Setup,
     r: PrimRef,
@@ -559,7 +559,7 @@ fn raster_setup<const COUNT: bool, const RASTER: bool>(
     }
     let hidden = |x: i32, y: i32| !COUNT && vis.occludes(vis.tile(x, y), key);
     if vis.samples() == 1 {
-        rasterize::<COUNT>(vis, s, r, c, dirty, hidden);
+        rasterize::<COUNT, V>(vis, s, r, c, dirty, hidden);
     } else {
         by_sample_count!(
             vis.samples(),
@@ -761,7 +761,7 @@ fn depth_test<const COUNT: bool>(
 /// Every covered sample of the triangle outside `hidden` tiles, depth-tested: one sample per
 /// pixel at its centre. `COUNT`: also count fragments per sample (for the profiler's maps).
 #[inline(always)]
-fn rasterize<const COUNT: bool>(
+fn rasterize<const COUNT: bool, V: EdgeLanes>(
     vis: &VisBuffer,
     s: &Setup,
     r: PrimRef,
@@ -782,14 +782,88 @@ fn rasterize<const COUNT: bool>(
         fragment(s.min_x, s.min_y, [0, 1, 2].map(|k| s.edge_at(k, sx, sy)));
     } else if s.is_small() {
         // At most 3x3 tiles, which the caller found not all hidden: test every pixel.
-        for_each_pixel_narrow(s, |_, _| false, fragment);
+        for_each_pixel_narrow::<V>(s, |_, _| false, fragment);
     } else if s.is_narrow() {
         // At most 8 pixels wide and taller: wave faces seen from the front are mostly such
         // slivers.
-        for_each_pixel_narrow(s, hidden, fragment);
+        for_each_pixel_narrow::<V>(s, hidden, fragment);
     } else {
         for_each_pixel(s, s.min_edge, s.min_y, s.max_y, hidden, fragment);
     }
+}
+
+/// Eight pixels of a row in `i32` lanes, for the narrow paths' coverage test: `wide`'s type
+/// in the baseline build, one AVX2 register in the AVX2 build (`wide` builds its eight lanes
+/// as two halves unless the whole crate is built for AVX2). The same integer operations and
+/// results either way.
+pub(super) trait EdgeLanes: Copy {
+    fn from_array(a: [i32; 8]) -> Self;
+    fn splat(v: i32) -> Self;
+    /// Bit `l` set where every edge `k` has `row[k] + along[k][l] >= min[k][l]`.
+    fn covered(row: [i32; 3], along: &[Self; 3], min: &[Self; 3]) -> u32;
+}
+
+impl EdgeLanes for i32x8 {
+    #[inline(always)]
+    fn from_array(a: [i32; 8]) -> Self {
+        i32x8::new(a)
+    }
+    #[inline(always)]
+    fn splat(v: i32) -> Self {
+        i32x8::splat(v)
+    }
+    #[inline(always)]
+    fn covered(row: [i32; 3], along: &[Self; 3], min: &[Self; 3]) -> u32 {
+        let inside = |k: usize| (i32x8::splat(row[k]) + along[k]).simd_ge(min[k]);
+        (inside(0) & inside(1) & inside(2)).to_bitmask()
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2_lanes {
+    //! Soundness: an `I8Avx` may only be made and used on a CPU with AVX2; its only users
+    //! are the rasterizer's AVX2 builds, which run after `has_avx2` said yes.
+    use std::arch::x86_64::*;
+
+    #[derive(Clone, Copy)]
+    pub(in crate::pipeline) struct I8Avx(__m256i);
+
+    impl super::EdgeLanes for I8Avx {
+        #[inline(always)]
+        fn from_array(a: [i32; 8]) -> Self {
+            // SAFETY: see the module's note; the load reads the eight lanes of `a`.
+            I8Avx(unsafe { _mm256_loadu_si256(a.as_ptr() as *const __m256i) })
+        }
+        #[inline(always)]
+        fn splat(v: i32) -> Self {
+            // SAFETY: see the module's note.
+            I8Avx(unsafe { _mm256_set1_epi32(v) })
+        }
+        #[inline(always)]
+        fn covered(row: [i32; 3], along: &[Self; 3], min: &[Self; 3]) -> u32 {
+            // SAFETY: see the module's note. A lane is inside every edge where no `min` is
+            // greater than the edge value (`wide`'s `simd_ge` is the same negated compare).
+            unsafe {
+                let out = |k: usize| {
+                    let e = _mm256_add_epi32(_mm256_set1_epi32(row[k]), along[k].0);
+                    _mm256_cmpgt_epi32(min[k].0, e)
+                };
+                let any_out = _mm256_or_si256(_mm256_or_si256(out(0), out(1)), out(2));
+                !(_mm256_movemask_ps(_mm256_castsi256_ps(any_out)) as u32) & 0xff
+            }
+        }
+    }
+}
+
+/// What both narrow paths start from: the lanes inside the pixel box (bit `l`: pixel
+/// `min_x + l`), and per edge each lane's step from the row's first pixel and its bound.
+#[inline(always)]
+fn narrow_lanes<V: EdgeLanes>(s: &Setup, edges: &[Edge; 3]) -> (u32, [V; 3], [V; 3]) {
+    // (The narrow paths' boxes are at most 8 pixels wide.)
+    let live = (1u32 << (s.max_x - s.min_x + 1).clamp(0, 8)) - 1;
+    let along = edges.map(|e| V::from_array(std::array::from_fn(|l| l as i32 * e.step_x as i32)));
+    let min = s.min_edge.map(|m| V::splat(m as i32));
+    (live, along, min)
 }
 
 /// The lanes (pixels `x0 + l` of a row, `l < 8`) in each of the up to three coarse tiles
@@ -828,27 +902,21 @@ fn open_lanes(
 /// `hidden` (asked once per row of tiles and tile). Far water and wave faces are mostly such
 /// triangles, and solving each row's run costs divisions this does not.
 #[inline(always)]
-fn for_each_pixel_narrow(
+fn for_each_pixel_narrow<V: EdgeLanes>(
     s: &Setup,
     hidden: impl Fn(i32, i32) -> bool,
     mut f: impl FnMut(i32, i32, [i64; 3]),
 ) {
     let edges = s.edges_from(s.min_x, s.min_y);
-    let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
-    let live = lane
-        .simd_lt(i32x8::splat(s.max_x - s.min_x + 1))
-        .to_bitmask();
+    let (live, along, min) = narrow_lanes::<V>(s, &edges);
     let tiles = tile_lanes(s.min_x, live);
-    let along = edges.map(|e| lane * i32x8::splat(e.step_x as i32));
-    let min = s.min_edge.map(|m| i32x8::splat(m as i32));
     let mut row = edges.map(|e| e.origin);
     let mut open = live;
     for py in s.min_y..=s.max_y {
         if py == s.min_y || py & ((1 << TILE_BITS) - 1) == 0 {
             open = open_lanes(tiles, live, py, &hidden);
         }
-        let inside = |k: usize| (i32x8::splat(row[k] as i32) + along[k]).simd_ge(min[k]);
-        let mut bits = open & (inside(0) & inside(1) & inside(2)).to_bitmask();
+        let mut bits = open & V::covered(row.map(|r| r as i32), &along, &min);
         while bits != 0 {
             let px = bits.trailing_zeros() as i64;
             f(
@@ -885,7 +953,7 @@ fn rasterize_samples_fast<const COUNT: bool, const N: usize>(
             dirty: &mut Dirty,
             hidden: impl Fn(i32, i32) -> bool,
         ) {
-            rasterize_samples::<COUNT, N>(vis, s, r, c, dirty, hidden)
+            rasterize_samples::<COUNT, N, avx2_lanes::I8Avx>(vis, s, r, c, dirty, hidden)
         }
         if crate::lane::has_avx2() {
             // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
@@ -893,13 +961,13 @@ fn rasterize_samples_fast<const COUNT: bool, const N: usize>(
             return;
         }
     }
-    rasterize_samples::<COUNT, N>(vis, s, r, c, dirty, hidden)
+    rasterize_samples::<COUNT, N, i32x8>(vis, s, r, c, dirty, hidden)
 }
 
 /// [`rasterize`] for several samples per pixel: each sample's edge values are the centre's
 /// plus a constant per sample and edge; pixels are visited where any sample may be inside.
 #[inline(always)]
-fn rasterize_samples<const COUNT: bool, const N: usize>(
+fn rasterize_samples<const COUNT: bool, const N: usize, V: EdgeLanes>(
     vis: &VisBuffer,
     s: &Setup,
     r: PrimRef,
@@ -917,7 +985,7 @@ fn rasterize_samples<const COUNT: bool, const N: usize>(
         let cell = |x: i32, y: i32| (y as usize * width + x as usize) * N;
         if s.is_small() {
             // At most 3x3 tiles, which the caller found not all hidden: every covered sample.
-            for_each_pixel_samples_narrow(
+            for_each_pixel_samples_narrow::<N, V>(
                 s,
                 &deltas,
                 |_, _| false,
@@ -925,7 +993,7 @@ fn rasterize_samples<const COUNT: bool, const N: usize>(
                 |x, y, mask, e| test.run::<COUNT>(vis, cell(x, y), x, y, mask, e, c, dirty),
             );
         } else {
-            for_each_pixel_samples_narrow(
+            for_each_pixel_samples_narrow::<N, V>(
                 s,
                 &deltas,
                 hidden,
@@ -1029,20 +1097,15 @@ impl<const N: usize> PixelTest<N> {
 /// covered ones read from the lanes' masks. `f(x, y, covered samples (bit j: sample j),
 /// centre's edge values)`.
 #[inline(always)]
-fn for_each_pixel_samples_narrow<const N: usize>(
+fn for_each_pixel_samples_narrow<const N: usize, V: EdgeLanes>(
     s: &Setup,
     deltas: &SampleDeltas<N>,
     hidden: impl Fn(i32, i32) -> bool,
     mut f: impl FnMut(i32, i32, u32, [i64; 3]),
 ) {
     let edges = s.edges_from(s.min_x, s.min_y);
-    let lane = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
-    let live = lane
-        .simd_lt(i32x8::splat(s.max_x - s.min_x + 1))
-        .to_bitmask();
+    let (live, along, min) = narrow_lanes::<V>(s, &edges);
     let tiles = tile_lanes(s.min_x, live);
-    let along = edges.map(|e| lane * i32x8::splat(e.step_x as i32));
-    let min = s.min_edge.map(|m| i32x8::splat(m as i32));
     let d = &deltas.delta;
     let mut row = edges.map(|e| e.origin);
     let mut open = live;
@@ -1053,9 +1116,7 @@ fn for_each_pixel_samples_narrow<const N: usize>(
         let mut bits = [0u32; N];
         let mut any = 0;
         for (b, dj) in bits.iter_mut().zip(d) {
-            let inside =
-                |k: usize| (i32x8::splat((row[k] + dj[k]) as i32) + along[k]).simd_ge(min[k]);
-            *b = open & (inside(0) & inside(1) & inside(2)).to_bitmask();
+            *b = open & V::covered([0, 1, 2].map(|k| (row[k] + dj[k]) as i32), &along, &min);
             any |= *b;
         }
         while any != 0 {
@@ -1161,18 +1222,31 @@ mod tests {
             if s.is_narrow() {
                 small += 1;
                 tall += (s.max_y - s.min_y >= 8) as usize;
-                let mut lanes = Vec::new();
-                for_each_pixel_narrow(&s, never, |x, y, e| lanes.push((x, y, e)));
-                assert_eq!(lanes, general, "{s:?}");
-                lanes.clear();
-                for_each_pixel_narrow(&s, &hidden, |x, y, e| lanes.push((x, y, e)));
-                assert_eq!(lanes, general_hidden, "{s:?}, tiles hidden");
+                let visits = narrow_visits::<i32x8>;
+                assert_eq!(visits(&s, &never), general, "{s:?}");
+                assert_eq!(visits(&s, &hidden), general_hidden, "{s:?}, tiles hidden");
+                #[cfg(target_arch = "x86_64")]
+                if crate::lane::has_avx2() {
+                    let visits = narrow_visits::<avx2_lanes::I8Avx>;
+                    assert_eq!(visits(&s, &never), general, "AVX2 {s:?}");
+                    assert_eq!(visits(&s, &hidden), general_hidden, "AVX2 {s:?}, hidden");
+                }
             }
         }
         assert!(
             small > 4_000 && tall > 1_000,
             "{small} narrow triangles, {tall} tall"
         );
+    }
+
+    /// The pixels (and edge values) [`for_each_pixel_narrow`] visits with lanes `V`.
+    fn narrow_visits<V: EdgeLanes>(
+        s: &Setup,
+        hidden: &dyn Fn(i32, i32) -> bool,
+    ) -> Vec<(i32, i32, [i64; 3])> {
+        let mut out = Vec::new();
+        for_each_pixel_narrow::<V>(s, hidden, |x, y, e| out.push((x, y, e)));
+        out
     }
 
     #[test]
@@ -1215,7 +1289,7 @@ mod tests {
                 let mut lanes = Vec::new();
                 let test = PixelTest::<N>::new(&s, &deltas, 0);
                 let plane = s.depth_plane();
-                for_each_pixel_samples_narrow(&s, &deltas, never, |x, y, mask, e| {
+                for_each_pixel_samples_narrow::<_, i32x8>(&s, &deltas, never, |x, y, mask, e| {
                     assert_ne!(mask, 0, "({x}, {y}): a pixel without a covered sample");
                     for (j, es) in deltas.samples(e).enumerate() {
                         // The per-pixel depths are the plane's at each sample, bit for bit.
@@ -1238,7 +1312,7 @@ mod tests {
                     }
                 });
                 lanes.clear();
-                for_each_pixel_samples_narrow(&s, &deltas, &hidden, |x, y, mask, e| {
+                for_each_pixel_samples_narrow::<_, i32x8>(&s, &deltas, &hidden, |x, y, mask, e| {
                     for (j, es) in deltas.samples(e).enumerate() {
                         if mask & (1 << j) != 0 {
                             lanes.push((x, y, j, es));
@@ -1246,9 +1320,34 @@ mod tests {
                     }
                 });
                 assert_eq!(lanes, general_hidden, "{N} samples, {s:?}, tiles hidden");
+                #[cfg(target_arch = "x86_64")]
+                if crate::lane::has_avx2() {
+                    let visits = narrow_samples::<N, avx2_lanes::I8Avx>;
+                    assert_eq!(visits(&s, &deltas, &never), general, "AVX2 {N}, {s:?}");
+                    let got = visits(&s, &deltas, &hidden);
+                    assert_eq!(got, general_hidden, "AVX2 {N}, {s:?}, tiles hidden");
+                }
             }
         }
         small
+    }
+
+    /// The covered samples (pixel, sample, edge values) [`for_each_pixel_samples_narrow`]
+    /// visits with lanes `V`.
+    fn narrow_samples<const N: usize, V: EdgeLanes>(
+        s: &Setup,
+        deltas: &SampleDeltas<N>,
+        hidden: &dyn Fn(i32, i32) -> bool,
+    ) -> Vec<(i32, i32, usize, [i64; 3])> {
+        let mut out = Vec::new();
+        for_each_pixel_samples_narrow::<N, V>(s, deltas, hidden, |x, y, mask, e| {
+            for (j, es) in deltas.samples(e).enumerate() {
+                if mask & (1 << j) != 0 {
+                    out.push((x, y, j, es));
+                }
+            }
+        });
+        out
     }
 
     /// Random window-space triangles over a `w` x `h` target: a mix of large ones (up to the
