@@ -91,6 +91,17 @@ pub fn triage(vb: &VertexBuffer, tris: &[[u32; 3]], vis: &VisBuffer, coarse: boo
     t
 }
 
+/// Whether every index of `tris` addresses a vertex of `vb` (its positions and outcodes):
+/// one pass over the batch (vectorized where it is inlined into the AVX2 build), so that
+/// the lanes load without a bounds test each.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn indices_in(vb: &VertexBuffer, tris: &[[u32; 3]]) -> bool {
+    let n = vb.pos.len().min(vb.code.len());
+    let most = tris.as_flattened().iter().fold(0, |m, &i| m.max(i));
+    tris.is_empty() || (most as usize) < n
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::Triage;
@@ -104,6 +115,8 @@ mod avx2 {
     ///
     /// (Gathers were tried for the loads: on Zen 3 they cost as much as the scalar front
     /// end saved.)
+    /// An index out of range (a bug of its source) leaves the whole batch to the scalar code,
+    /// which panics on it.
     #[target_feature(enable = "avx2")]
     pub(super) fn triage(
         vb: &VertexBuffer,
@@ -112,19 +125,24 @@ mod avx2 {
         coarse: bool,
         t: &mut Triage,
     ) -> usize {
+        if !super::indices_in(vb, tris) {
+            return 0;
+        }
         let groups = tris.len() / 8;
         for g in 0..groups {
             let group: &[[u32; 3]; 8] = tris[g * 8..g * 8 + 8].try_into().expect("eight");
             // The outcodes' verdicts, a bit per lane.
             let (mut culled, mut inside) = (0u32, 0u32);
             for (k, tri) in group.iter().enumerate() {
-                let v = by_codes(tri.map(|i| vb.code[i as usize]));
+                // SAFETY: every index is in range (`indices_in` above).
+                let v = by_codes(tri.map(|i| unsafe { *vb.code.get_unchecked(i as usize) }));
                 culled |= ((v == Codes::Culled) as u32) << k;
                 inside |= ((v == Codes::Inside) as u32) << k;
             }
             let mut hidden = 0;
             if coarse && inside != 0 {
-                let corners = [0, 1, 2].map(|c| corner(vb, group, c));
+                // SAFETY: every index is in range (`indices_in` above).
+                let corners = [0, 1, 2].map(|c| unsafe { corner(vb, group, c) });
                 hidden = coarse_test(&corners, inside, vis);
             }
             let work = !(culled | hidden) & 0xff;
@@ -138,9 +156,13 @@ mod avx2 {
 
     /// Corner `c`'s window x, y and z of each of the group's triangles, one lane each:
     /// the eight positions loaded whole and transposed.
+    ///
+    /// # Safety
+    /// Every index of `group` must address a position of `vb`.
     #[target_feature(enable = "avx2")]
-    fn corner(vb: &VertexBuffer, group: &[[u32; 3]; 8], c: usize) -> [__m256; 3] {
-        let p = |k: usize| __m128::from(vb.pos[group[k][c] as usize]);
+    unsafe fn corner(vb: &VertexBuffer, group: &[[u32; 3]; 8], c: usize) -> [__m256; 3] {
+        // SAFETY: the index is in range (the caller's contract).
+        let p = |k: usize| __m128::from(unsafe { *vb.pos.get_unchecked(group[k][c] as usize) });
         // Lanes k and k + 4 share a register: [v0 | v4], [v1 | v5], ...
         let a = [0, 1, 2, 3].map(|k| _mm256_set_m128(p(k + 4), p(k)));
         let (t0, t1) = (
@@ -361,5 +383,18 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&s| s > 500), "{seen:?}");
+    }
+
+    #[test]
+    fn an_index_out_of_range_panics_instead_of_reading_past_the_buffer() {
+        // The lanes load without bounds tests once the batch's indices are checked; one
+        // index past the buffer sends the batch to the scalar code, which panics on it.
+        let mut rng = Rng::new(3);
+        let vb = buffer(&mut rng, 64, 96, 64);
+        let vis = VisBuffer::new(96, 64, 1);
+        let mut tris: Vec<[u32; 3]> = (0..64).map(|k| [k, (k + 1) % 64, (k + 2) % 64]).collect();
+        assert!(std::panic::catch_unwind(|| triage(&vb, &tris, &vis, true)).is_ok());
+        tris[37][1] = 64;
+        assert!(std::panic::catch_unwind(|| triage(&vb, &tris, &vis, true)).is_err());
     }
 }
