@@ -9,7 +9,8 @@
 //!
 //! Soundness: an `F8Avx` may only be made and used on a CPU with AVX2. The type is private
 //! to the crate, and its only users are the `avx2` functions that `simd_kernel!` defines and
-//! calls after [`has_avx2`](super::has_avx2) said yes.
+//! shading's AVX2 span (`pipeline::shade`), each called after [`has_avx2`](super::has_avx2)
+//! said yes.
 
 use super::Lane;
 use std::arch::x86_64::*;

@@ -12,22 +12,22 @@ use super::raster::{by_sample_count, VisBuffer};
 use super::resolve::{resolve_box, sum_samples, to_unorm8};
 use super::setup::Setup;
 use super::vertex::MAX_VARYINGS;
+use crate::lane::{Lane, F8};
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
-use wide::f32x8;
 
 /// The primitive last shaded, kept while consecutive pixels share it ([`NONE`] before any;
 /// updated in place: building a new one and moving it in went through the stack with
 /// overlapping stores and loads, which stalled store forwarding on every new primitive).
-struct Current {
+struct Current<L> {
     r: PrimRef,
     setup: Setup,
     /// The corners' stored varyings in setup order.
-    v: [f32x8; 3],
+    v: [L; 3],
 }
 
 /// What shading needs of the draw of the primitive last shaded (draws change seldom).
-struct DrawState {
+struct DrawState<L> {
     draw: usize,
     /// Varyings the shader reads (stored and derived).
     n: usize,
@@ -38,7 +38,7 @@ struct DrawState {
     /// The buffer's [`Derived::lanes`], if it derives varyings.
     ///
     /// [`Derived::lanes`]: super::vertex::Derived::lanes
-    derived: Option<[f32x8; 4]>,
+    derived: Option<[L; 4]>,
 }
 
 #[inline]
@@ -168,7 +168,6 @@ pub fn shade(
                 for (j, row) in band.chunks_exact_mut(stride).enumerate() {
                     let y = y0 + j as u32;
                     let span = &mut row[x0 as usize * per..x1 as usize * per];
-                    let mut sh = Shader::new(derivative_scale);
                     let t = probe.pixels.then(std::time::Instant::now);
                     let maps = probe.pixels.then(|| {
                         let at = j * width as usize + x0 as usize..j * width as usize + x1 as usize;
@@ -178,7 +177,7 @@ pub fn shade(
                         prims,
                         vis,
                         background,
-                        &mut sh,
+                        derivative_scale,
                         &mut scratch,
                         y,
                         x0,
@@ -282,7 +281,7 @@ fn shade_span(
     prims: &Prims<'_>,
     vis: &VisBuffer,
     background: Background<'_>,
-    sh: &mut Shader,
+    derivative_scale: f32,
     scratch: &mut Scratch,
     y: u32,
     x0: u32,
@@ -292,20 +291,30 @@ fn shade_span(
     maps: Option<(&mut [f32], &mut [u8])>,
 ) -> (u64, u64, u64) {
     let args = (
-        prims, vis, background, sh, scratch, y, x0, out, store, only, maps,
+        prims,
+        vis,
+        background,
+        derivative_scale,
+        scratch,
+        y,
+        x0,
+        out,
+        store,
+        only,
+        maps,
     );
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx2")]
         fn avx2(args: SpanArgs<'_, '_>) -> (u64, u64, u64) {
-            shade_span_in(args)
+            shade_span_in::<crate::lane::F8Avx>(args)
         }
         if crate::lane::has_avx2() {
             // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
             return unsafe { avx2(args) };
         }
     }
-    shade_span_in(args)
+    shade_span_in::<F8>(args)
 }
 
 /// [`shade_span`]'s arguments.
@@ -313,7 +322,7 @@ type SpanArgs<'a, 'p> = (
     &'a Prims<'p>,
     &'a VisBuffer,
     Background<'a>,
-    &'a mut Shader,
+    f32,
     &'a mut Scratch,
     u32,
     u32,
@@ -323,11 +332,13 @@ type SpanArgs<'a, 'p> = (
     Option<(&'a mut [f32], &'a mut [u8])>,
 );
 
-/// [`shade_span`]'s body.
+/// [`shade_span`]'s body, interpolating in lanes `L` (the AVX2 build's own register type
+/// there: `wide`'s eight lanes are two SSE2 halves unless the whole crate targets AVX2).
 #[inline(always)]
-fn shade_span_in(
-    (prims, vis, background, sh, scratch, y, x0, out, store, only, maps): SpanArgs<'_, '_>,
+fn shade_span_in<L: Lane<Array = [f32; 8]>>(
+    (prims, vis, background, scale, scratch, y, x0, out, store, only, maps): SpanArgs<'_, '_>,
 ) -> (u64, u64, u64) {
+    let sh = &mut Shader::<L>::new(scale);
     let n = vis.samples();
     let per = store.per_pixel(n);
     let pixels = out.len() / per;
@@ -349,7 +360,6 @@ fn shade_span_in(
     color.resize(jobs.len(), Vec4::ZERO);
     area.clear();
     area.resize(jobs.len(), 0.0);
-    let before = sh.invocations;
     let mut next = 0;
     while next < jobs.len() {
         let d = jobs[next].draw;
@@ -387,7 +397,7 @@ fn shade_span_in(
         y,
     };
     let (covered, bg) = by_sample_count!(n, take_colours(&take, out, per, maps));
-    (covered, sh.invocations - before, bg)
+    (covered, sh.invocations, bg)
 }
 
 /// What the samples of a span of row `y` from `x0` take their colours from: per sample a
@@ -494,9 +504,9 @@ fn find_jobs<const N: usize>(
 /// one's colour and its primitive's area.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn run_batch(
+fn run_batch<L: Lane<Array = [f32; 8]>>(
     prims: &Prims<'_>,
-    sh: &mut Shader,
+    sh: &mut Shader<L>,
     jobs: &[Job],
     batch: &[u16],
     x0: u32,
@@ -522,21 +532,22 @@ fn run_batch(
 }
 
 /// Runs fragment shaders, keeping the last primitive's setup while pixels share it.
-pub(super) struct Shader {
-    cached: Current,
-    draw: Option<DrawState>,
+pub(super) struct Shader<L = F8> {
+    cached: Current<L>,
+    draw: Option<DrawState<L>>,
     pub(super) invocations: u64,
     /// Factor on derivatives ([`Target::derivative_scale`](super::Target)).
     scale: f32,
 }
 
-impl Shader {
+impl<L: Lane<Array = [f32; 8]>> Shader<L> {
+    #[inline(always)]
     pub(super) fn new(derivative_scale: f32) -> Self {
         Shader {
             cached: Current {
                 r: NONE,
                 setup: Setup::EMPTY,
-                v: [f32x8::ZERO; 3],
+                v: [L::splat(0.0); 3],
             },
             draw: None,
             invocations: 0,
@@ -605,12 +616,13 @@ impl Shader {
                     draw: d,
                     n: vb.varying_count(),
                     derivatives: draw.shader.uses_derivatives(),
-                    derived: (!vb.derived.is_empty()).then(|| vb.derived.lanes().map(f32x8::new)),
+                    derived: (!vb.derived.is_empty())
+                        .then(|| vb.derived.lanes().map(L::from_array)),
                 });
             }
             // Varyings in the setup's corner order.
             let order = c.setup.order;
-            c.v = order.map(|o| f32x8::new(v[o]));
+            c.v = order.map(|o| L::from_array(v[o]));
             c.r = r;
         }
         let Current { setup: s, v, .. } = &self.cached;
@@ -626,26 +638,9 @@ impl Shader {
             if x & 1 == 0 { 1 } else { -1 },
             if y & 1 == 0 { 1 } else { -1 },
         );
-        // The varyings where the edge values are `e`, at window coordinates `(fx, fy)`.
-        let at = |e: [i64; 3], fx: f32, fy: f32| {
-            s.weights_and_w_from_edges(e).map(|(w, clip_w)| {
-                // In the scalar order: (w0 v0 + w1 v1) + w2 v2, lane by lane.
-                let stored = f32x8::splat(w[0]) * v[0]
-                    + f32x8::splat(w[1]) * v[1]
-                    + f32x8::splat(w[2]) * v[2];
-                match derived {
-                    // Zero in each other's lanes.
-                    Some([kx, ky, k1, off]) => {
-                        let (fx, fy) = (f32x8::splat(fx), f32x8::splat(fy));
-                        stored + ((fx * *kx + fy * *ky + *k1) * f32x8::splat(clip_w) + *off)
-                    }
-                    None => stored,
-                }
-            })
-        };
         let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
         // Where the plane does not reach the centre in front of the eye: keep NaN-free.
-        let var = at(e, cx, cy).unwrap_or(f32x8::ZERO);
+        let var = varyings_at(s, v, derived, e, cx, cy).unwrap_or(L::splat(0.0));
         if !derivatives {
             // The shader reads none: no neighbouring pixels to interpolate.
             return Interpolated {
@@ -655,21 +650,68 @@ impl Shader {
         }
         // Fine derivatives over the 2x2 quad: the other column (row) of the pair, with the
         // sign of GLSL's value at the odd column (row) minus the even one.
-        let other = |step: fn(&super::setup::Edge) -> i64, (dx, dy): (i64, i64)| {
-            // One of `dx`, `dy` is zero; the other is the step's direction and GLSL's sign.
-            let sign = dx + dy;
-            let q = [0, 1, 2].map(|k| e[k] + sign * step(&edges[k]));
-            at(q, cx + dx as f32, cy + dy as f32).map_or(f32x8::ZERO, |vq| {
-                (vq - var) * f32x8::splat(sign as f32 * self.scale)
-            })
-        };
-        let ddx = other(|e| e.step_x, (sgx, 0));
-        let ddy = other(|e| e.step_y, (0, sgy));
+        let (step_x, step_y) = (edges.map(|ed| ed.step_x), edges.map(|ed| ed.step_y));
+        let quad = (s, v, derived, e, var, self.scale);
+        let ddx = quad_difference(quad, step_x, sgx, cx + sgx as f32, cy);
+        let ddy = quad_difference(quad, step_y, sgy, cx, cy + sgy as f32);
         Interpolated {
             var: var.to_array(),
             ddx: ddx.to_array(),
             ddy: ddy.to_array(),
         }
+    }
+}
+
+/// The varyings of a primitive (setup `s`, corner varyings `v`, the draw's derived ones)
+/// where the edge values are `e`, at window coordinates `(fx, fy)`; `None` where its plane
+/// does not reach that point in front of the eye. (Functions, not closures, here and in
+/// [`quad_difference`]: a closure LLVM keeps out of line is built without the AVX2 of the
+/// span that calls it.)
+#[inline(always)]
+fn varyings_at<L: Lane<Array = [f32; 8]>>(
+    s: &Setup,
+    v: &[L; 3],
+    derived: &Option<[L; 4]>,
+    e: [i64; 3],
+    fx: f32,
+    fy: f32,
+) -> Option<L> {
+    let (w, clip_w) = s.weights_and_w_from_edges(e)?;
+    // In the scalar order: (w0 v0 + w1 v1) + w2 v2, lane by lane.
+    let stored = L::splat(w[0]) * v[0] + L::splat(w[1]) * v[1] + L::splat(w[2]) * v[2];
+    Some(match derived {
+        // Zero in each other's lanes.
+        Some([kx, ky, k1, off]) => {
+            let (fx, fy) = (L::splat(fx), L::splat(fy));
+            stored + ((fx * *kx + fy * *ky + *k1) * L::splat(clip_w) + *off)
+        }
+        None => stored,
+    })
+}
+
+/// What [`quad_difference`] needs of the pixel: setup, corner and derived varyings, the
+/// centre's edge values and varyings, and the derivative scale.
+type Quad<'a, L> = (&'a Setup, &'a [L; 3], &'a Option<[L; 4]>, [i64; 3], L, f32);
+
+/// The scaled difference of the varyings at the quad's other column (or row), `sign`
+/// edge steps `step` away at `(fx, fy)`, and the centre's, signed as GLSL's odd minus
+/// even; zero where the plane does not reach there.
+#[inline(always)]
+fn quad_difference<L: Lane<Array = [f32; 8]>>(
+    (s, v, derived, e, var, scale): Quad<'_, L>,
+    step: [i64; 3],
+    sign: i64,
+    fx: f32,
+    fy: f32,
+) -> L {
+    let q = [
+        e[0] + sign * step[0],
+        e[1] + sign * step[1],
+        e[2] + sign * step[2],
+    ];
+    match varyings_at(s, v, derived, q, fx, fy) {
+        Some(vq) => (vq - var) * L::splat(sign as f32 * scale),
+        None => L::splat(0.0),
     }
 }
 
