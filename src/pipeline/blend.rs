@@ -29,6 +29,7 @@ use super::resolve::to_unorm8;
 use super::setup::Setup;
 use super::shade::Shader;
 use super::stats::Counters;
+use crate::lane::{Lane, F8};
 use rayon::prelude::*;
 
 /// Rows per band.
@@ -62,11 +63,10 @@ pub fn blend(
     let rows = width * n * BAND as usize;
     let run = |b: usize, band: &mut [[u8; 3]], list: &Vec<PrimRef>, maps: Option<BlendMaps>| {
         let t = std::time::Instant::now();
-        let mut sh = Shader::new(derivative_scale);
         let y0 = b as u32 * BAND;
         let k = by_sample_count!(
             vis.samples(),
-            blend_band(prims, vis, &mut sh, y0, band, list, maps)
+            blend_band_fast(prims, vis, derivative_scale, y0, band, list, maps)
         );
         let y1 = y0 + (band.len() / (width * n)) as u32;
         let span = probe
@@ -220,11 +220,12 @@ impl Pending {
 
     /// Shades the pending pixels with triangle `r` and blends them under what is nearer.
     #[allow(clippy::too_many_arguments)]
-    fn flush(
+    #[inline(always)]
+    fn flush<L: Lane<Array = [f32; 8]>>(
         &mut self,
         prims: &Prims<'_>,
         vis: &VisBuffer,
-        sh: &mut Shader,
+        sh: &mut Shader<L>,
         r: PrimRef,
         acc: &mut [(glam::Vec3, f32)],
         live: &[std::cell::Cell<u32>],
@@ -269,17 +270,53 @@ impl Pending {
 /// Transmittance below which further-back fragments are skipped.
 const OPAQUE_ENOUGH: f32 = 1.0 / 1024.0;
 
-/// One band: its triangles front to back (reverse submission), each sample depth-tested
-/// against the opaque depth; `N` samples per pixel.
-fn blend_band<const N: usize>(
+/// [`blend_band`], built for AVX2 where the CPU has it (run-time dispatch, as shading's
+/// spans; the same operations).
+fn blend_band_fast<const N: usize>(
     prims: &Prims<'_>,
     vis: &VisBuffer,
-    sh: &mut Shader,
+    scale: f32,
+    y0: u32,
+    colors: &mut [[u8; 3]],
+    list: &[PrimRef],
+    maps: Option<BlendMaps<'_>>,
+) -> Counters {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn avx2<const N: usize>(
+            prims: &Prims<'_>,
+            vis: &VisBuffer,
+            scale: f32,
+            y0: u32,
+            colors: &mut [[u8; 3]],
+            list: &[PrimRef],
+            maps: Option<BlendMaps<'_>>,
+        ) -> Counters {
+            blend_band::<N, crate::lane::F8Avx>(prims, vis, scale, y0, colors, list, maps)
+        }
+        if crate::lane::has_avx2() {
+            // SAFETY: the CPU supports AVX2 (run-time check in `has_avx2`).
+            return unsafe { avx2::<N>(prims, vis, scale, y0, colors, list, maps) };
+        }
+    }
+    blend_band::<N, F8>(prims, vis, scale, y0, colors, list, maps)
+}
+
+/// One band: its triangles front to back (reverse submission), each sample depth-tested
+/// against the opaque depth; `N` samples per pixel, interpolated in lanes `L` (derivative
+/// factor `scale`).
+#[inline(always)]
+fn blend_band<const N: usize, L: Lane<Array = [f32; 8]>>(
+    prims: &Prims<'_>,
+    vis: &VisBuffer,
+    scale: f32,
     y0: u32,
     colors: &mut [[u8; 3]],
     list: &[PrimRef],
     mut maps: Option<BlendMaps<'_>>,
 ) -> Counters {
+    let sh = &mut Shader::<L>::new(scale);
     let mut c = Counters::default();
     let n = N;
     let width = vis.width as usize;
@@ -312,12 +349,16 @@ fn blend_band<const N: usize>(
             continue;
         }
         let plane = s.depth_plane();
+        // (The closures inlined by force: kept out of line, they would be built without the
+        // AVX2 of `blend_band_fast`.)
         for_each_pixel(
             &s,
             deltas.reach,
             ra,
             rb,
+            #[inline(always)]
             |x, py| live[seg(x, py)].get() == 0,
+            #[inline(always)]
             |x, py, e| {
                 let pixel = py as usize * width + x as usize;
                 let local = ((py as u32 - y0) as usize * width + x as usize) * n;
