@@ -9,8 +9,8 @@
 //!
 //! Soundness: an `F8Avx` may only be made and used on a CPU with AVX2. The type is private
 //! to the crate, and its only users are the `avx2` functions that `simd_kernel!` defines and
-//! shading's AVX2 span (`pipeline::shade`), each called after [`has_avx2`](super::has_avx2)
-//! said yes.
+//! the AVX2 builds of shading's spans and of the blended pass (`pipeline::shade`,
+//! `pipeline::blend`), each called after [`has_avx2`](super::has_avx2) said yes.
 
 use super::Lane;
 use std::arch::x86_64::*;
