@@ -235,13 +235,13 @@ impl Pending {
     ) {
         let n = vis.samples();
         for (at, to) in self.at.chunks(BATCH).zip(self.to.chunks(BATCH)) {
-            let (mut rgba, mut area) = ([glam::Vec4::ZERO; BATCH], [0.0; BATCH]);
+            let mut rgba = [glam::Vec4::ZERO; BATCH];
             let mut jobs = [(r, 0, 0, 0.0); BATCH];
             for (j, &(x, y, depth)) in jobs.iter_mut().zip(at) {
                 *j = (r, x, y, depth);
             }
             let m = at.len();
-            sh.shade_many(prims, &jobs[..m], &mut rgba[..m], &mut area[..m]);
+            sh.shade_many(prims, &jobs[..m], &mut rgba[..m], None);
             for (rgba, &(local, mask, seg)) in rgba.iter().zip(to) {
                 if let Some(m) = maps {
                     let p = local / n;

@@ -217,6 +217,14 @@ impl<'a> Prims<'a> {
         }
     }
 
+    /// The global triangle numbers of draw `d` (references `t << PIECE_BITS`, and their
+    /// clipped pieces, for `t` in the range).
+    #[inline]
+    pub fn triangles_of(&self, d: usize) -> std::ops::Range<usize> {
+        let start = self.bases[d];
+        start..start + self.draws[d].indices.triangle_count()
+    }
+
     /// Draw number and local triangle of an unclipped reference.
     #[inline]
     pub fn locate(&self, r: PrimRef) -> (usize, usize) {

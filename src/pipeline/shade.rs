@@ -6,7 +6,7 @@
 //! background shader. Bands of rows are shaded in parallel, each colour quantized to 8 bits
 //! per sample as it is shaded (see [`super::resolve::to_unorm8`]).
 
-use super::draw::{Blend, Fragment, PrimRef, Prims, BATCH, NONE};
+use super::draw::{is_clipped, Blend, Fragment, PrimRef, Prims, BATCH, NONE, PIECE_BITS};
 use super::probe::{classify_output, Probe, Span};
 use super::raster::{by_sample_count, VisBuffer};
 use super::resolve::{resolve_box, sum_samples, to_unorm8};
@@ -358,8 +358,12 @@ fn shade_span_in<L: Lane<Array = [f32; 8]>>(
     // The shader runs, draw by draw, in batches.
     color.clear();
     color.resize(jobs.len(), Vec4::ZERO);
+    // Areas only for the profiler's map (computing one per pixel cost a division each).
+    let with_area = maps.is_some();
     area.clear();
-    area.resize(jobs.len(), 0.0);
+    if with_area {
+        area.resize(jobs.len(), 0.0);
+    }
     let mut next = 0;
     while next < jobs.len() {
         let d = jobs[next].draw;
@@ -369,12 +373,14 @@ fn shade_span_in<L: Lane<Array = [f32; 8]>>(
                 jobs[i].draw = SHADED;
                 batch.push(i as u16);
                 if batch.len() == BATCH {
-                    run_batch(prims, sh, jobs, batch, x0, y, color, area);
+                    let a = with_area.then_some(&mut area[..]);
+                    run_batch(prims, sh, jobs, batch, x0, y, color, a);
                     batch.clear();
                 }
             }
         }
-        run_batch(prims, sh, jobs, batch, x0, y, color, area);
+        let a = with_area.then_some(&mut area[..]);
+        run_batch(prims, sh, jobs, batch, x0, y, color, a);
         while next < jobs.len() && jobs[next].draw == SHADED {
             next += 1;
         }
@@ -474,10 +480,17 @@ fn find_jobs<const N: usize>(
     slot: &mut Vec<u16>,
 ) {
     let width = vis.width as usize;
+    // Written in place (pushing each cost a capacity test and a length update apiece).
+    let base0 = slot.len();
+    slot.resize(base0 + pixels * N, BLACK);
+    jobs.reserve(pixels * N);
+    // The draw found last and its triangle numbers: neighbouring pixels mostly show one
+    // draw, which a range test finds without searching the draws.
+    let mut seen = (0, 0..0);
     for k in 0..pixels {
         let pixel = y as usize * width + x0 as usize + k;
         let cells: [(f32, PrimRef); N] = std::array::from_fn(|j| vis.get(pixel * N + j));
-        let base = slot.len();
+        let base = base0 + k * N;
         for j in 0..N {
             let (depth, r) = cells[j];
             let s = if let Some(i) = cells[..j].iter().position(|c| c.1 == r) {
@@ -487,21 +500,29 @@ fn find_jobs<const N: usize>(
             } else if r == NONE {
                 BACKGROUND
             } else {
+                let g = (r >> PIECE_BITS) as usize;
+                let draw = if !is_clipped(r) && seen.1.contains(&g) {
+                    seen.0
+                } else {
+                    let d = prims.draw_of(r);
+                    seen = (d, prims.triangles_of(d));
+                    d
+                };
                 jobs.push(Job {
                     k: k as u32,
-                    draw: prims.draw_of(r) as u32,
+                    draw: draw as u32,
                     r,
                     depth,
                 });
                 (jobs.len() - 1) as u16
             };
-            slot.push(s);
+            slot[base + j] = s;
         }
     }
 }
 
 /// Shades the jobs `batch` (of one draw) of a span of row `y` from `x0`, storing each
-/// one's colour and its primitive's area.
+/// one's colour and, if `area` (for the profiler's map), its primitive's area.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn run_batch<L: Lane<Array = [f32; 8]>>(
@@ -512,7 +533,7 @@ fn run_batch<L: Lane<Array = [f32; 8]>>(
     x0: u32,
     y: u32,
     color: &mut [Vec4],
-    area: &mut [f32],
+    area: Option<&mut [f32]>,
 ) {
     if batch.is_empty() {
         return;
@@ -524,10 +545,15 @@ fn run_batch<L: Lane<Array = [f32; 8]>>(
         *a = (jb.r, x0 + jb.k, y, jb.depth);
     }
     let (mut rgba, mut areas) = ([Vec4::ZERO; BATCH], [0.0; BATCH]);
-    sh.shade_many(prims, &at[..m], &mut rgba[..m], &mut areas[..m]);
+    let want = area.is_some().then_some(&mut areas[..m]);
+    sh.shade_many(prims, &at[..m], &mut rgba[..m], want);
     for (k, &b) in batch.iter().enumerate() {
         color[b as usize] = rgba[k];
-        area[b as usize] = areas[k];
+    }
+    if let Some(area) = area {
+        for (k, &b) in batch.iter().enumerate() {
+            area[b as usize] = areas[k];
+        }
     }
 }
 
@@ -562,7 +588,7 @@ impl<L: Lane<Array = [f32; 8]>> Shader<L> {
     }
 
     /// The colours and alphas of up to [`BATCH`] fragments `(r, x, y, depth)` of one draw,
-    /// into `out`, and the area of each one's primitive into `areas`: varyings interpolated at
+    /// into `out`, and where asked the area of each one's primitive into `areas`: varyings interpolated at
     /// the pixel centre (GLSL's default, also under multisampling), derivatives over the
     /// quad, and the shader given them all at once ([`FragmentShader::shade_many`]).
     ///
@@ -573,13 +599,15 @@ impl<L: Lane<Array = [f32; 8]>> Shader<L> {
         prims: &Prims<'_>,
         at: &[(PrimRef, u32, u32, f32)],
         out: &mut [Vec4],
-        areas: &mut [f32],
+        mut areas: Option<&mut [f32]>,
     ) {
-        debug_assert!(at.len() <= BATCH && out.len() == at.len() && areas.len() == at.len());
+        debug_assert!(at.len() <= BATCH && out.len() == at.len());
         let mut qs = [Interpolated::default(); BATCH];
-        for ((q, &(r, x, y, _)), a) in qs.iter_mut().zip(at).zip(areas.iter_mut()) {
+        for (k, (q, &(r, x, y, _))) in qs.iter_mut().zip(at).enumerate() {
             *q = self.interpolate(prims, r, x, y);
-            *a = self.area();
+            if let Some(a) = areas.as_deref_mut() {
+                a[k] = self.area();
+            }
         }
         let DrawState { n, draw, .. } = *self.draw.as_ref().unwrap();
         let draw = &prims.draws[draw];
