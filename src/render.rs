@@ -603,20 +603,25 @@ fn vertex_row_lanes<L: Lane>(
             None => (c, None),
         };
         let (c, v) = (c.map(L::to_array), v.map(L::to_array));
-        for j in 0..count {
-            let i = k0 + j;
-            out.pos[i] = Vec4::new(
+        // The group's slices taken once: indexing each store into the whole buffers cost a
+        // bounds test per value.
+        let pos = &mut out.pos[k0..k0 + count];
+        let var = &mut out.var[k0 * stride..(k0 + count) * stride];
+        for (j, (p, vars)) in pos.iter_mut().zip(var.chunks_exact_mut(stride)).enumerate() {
+            *p = Vec4::new(
                 c[0].as_ref()[j],
                 c[1].as_ref()[j],
                 c[2].as_ref()[j],
                 c[3].as_ref()[j],
             );
             // The rest of the varyings follow from the position (`derived_varyings`).
-            for (m, comp) in v[..stride].iter().enumerate() {
-                out.var[i * stride + m] = comp.as_ref()[j];
+            for (d, comp) in vars.iter_mut().zip(&v) {
+                *d = comp.as_ref()[j];
             }
-            if let Some(code) = &code {
-                out.code[i] = code.as_ref()[j] as u8;
+        }
+        if let Some(code) = &code {
+            for (d, &s) in out.code[k0..k0 + count].iter_mut().zip(code.as_ref()) {
+                *d = s as u8;
             }
         }
     }

@@ -225,6 +225,44 @@ fn lattice_columns_match_the_table() {
 }
 
 #[test]
+fn lattice_column_blends_match_the_table() {
+    // The phase noise's shortcut: a column's corners looked up once per lattice row, then
+    // blended for eight lanes of y in that row, gives column_lanes' bits; lanes not all in
+    // the row are reported so (the caller then takes column_lanes).
+    for mode in [HashMode::Sin, HashMode::Integer] {
+        let table = Lattice::covering(mode, VERTEX_HASH, Vec2::splat(-3.0), Vec2::splat(6.0));
+        let mut in_row = 0;
+        for i in 0..300 {
+            let x = -4.0 + i as f32 * 0.0531;
+            let row = (i % 7) as f32 - 3.0;
+            let ys: [f32; 8] = std::array::from_fn(|k| {
+                // Mostly inside the row, its edges included; every fifth group leaves it.
+                let t = ((i * 8 + k) % 13) as f32 / 12.0;
+                if i % 5 == 4 && k == 3 {
+                    row + 1.0
+                } else {
+                    row + t * 0.999_999
+                }
+            });
+            let y = wide::f32x8::new(ys);
+            let (all_in, uy) = row_blend(y, row);
+            assert_eq!(all_in, i % 5 != 4, "x {x}, row {row}");
+            if all_in {
+                in_row += 1;
+                let got = table.column(x, row).blend(uy).to_array();
+                let want = table.column_lanes(x, y).to_array();
+                assert_eq!(
+                    got.map(f32::to_bits),
+                    want.map(f32::to_bits),
+                    "x {x}, {ys:?}"
+                );
+            }
+        }
+        assert_eq!(in_row, 240);
+    }
+}
+
+#[test]
 fn lattice_row_lanes_match_the_table() {
     // Eight lanes of x: in one cell (spacing 0 and mostly 0.03: the two-column splat), close
     // together (within three cells: the splat-and-select path) and spread out (per-lane

@@ -8,6 +8,6 @@ pub use simplex::{
     simplex2_lanes, simplex3, simplex3_lanes,
 };
 pub use value::{
-    corner_hash, fbm, fbm_run, fract, value_noise, HashKey, HashMode, Lattice, LatticeRow,
-    FRAGMENT_HASH, VERTEX_HASH,
+    corner_hash, fbm, fbm_run, fract, row_blend, value_noise, HashKey, HashMode, Lattice,
+    LatticeColumn, LatticeRow, FRAGMENT_HASH, VERTEX_HASH,
 };

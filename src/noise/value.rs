@@ -296,6 +296,54 @@ impl Lattice {
     }
 }
 
+/// [`Lattice::column_lanes`] at one `x` for lanes of `y` that all lie in one lattice row:
+/// its four corners and the x blend, looked up once ([`Lattice::column`]). ocean.vert's
+/// phase noise asks this of every wave at every vertex, with `y` in `[0, 1)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LatticeColumn {
+    /// The lattice row (`floor(y)` of every lane).
+    pub row: f32,
+    corners: [f32; 4],
+    ux: f32,
+}
+
+impl Lattice {
+    /// The corners of the cell column at `x` in lattice row `row` (a whole number).
+    pub fn column(&self, x: f32, row: f32) -> LatticeColumn {
+        let fx = floor(x);
+        let (ix, iy) = (fx as i32, row as i32);
+        LatticeColumn {
+            row,
+            corners: [
+                self.corner(ix, iy),
+                self.corner(ix + 1, iy),
+                self.corner(ix, iy + 1),
+                self.corner(ix + 1, iy + 1),
+            ],
+            ux: smooth(x - fx),
+        }
+    }
+}
+
+impl LatticeColumn {
+    /// [`Lattice::column_lanes`]`(x, y)` where every lane of `floor(y)` is [`Self::row`]
+    /// (the caller checks) and `uy = smooth(y - floor(y))` ([`row_blend`]): the same
+    /// operations on the same values.
+    #[inline(always)]
+    pub fn blend<L: Lane>(&self, uy: L) -> L {
+        let [a, b, c, d] = self.corners.map(L::splat);
+        lerp(lerp(a, c, uy), lerp(b, d, uy), L::splat(self.ux))
+    }
+}
+
+/// For lanes of `y`: `floor(y)` and the y blend weight `smooth(y - floor(y))` that
+/// [`Lattice::column_lanes`] starts from, and whether every lane's floor is `row`.
+#[inline(always)]
+pub fn row_blend<L: Lane>(y: L, row: f32) -> (bool, L) {
+    let fy = y.floor();
+    (fy.all_in(L::splat(row), L::splat(row)), smooth(y - fy))
+}
+
 /// One row (constant y) of a [`Lattice`] with the y blend of each column done, so that a
 /// lookup costs one `floor`, two loads and one blend. Bit-identical to [`Lattice::noise`].
 #[derive(Clone, Debug, Default)]

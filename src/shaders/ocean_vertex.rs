@@ -7,7 +7,7 @@
 
 use super::view_position_rows;
 use crate::lane::{sin_cos_poly, Lane, V2, V3};
-use crate::noise::{HashMode, Lattice, LatticeRow, VERTEX_HASH};
+use crate::noise::{row_blend, HashMode, Lattice, LatticeColumn, LatticeRow, VERTEX_HASH};
 use crate::pipeline::vertex::Derived;
 use crate::scene::Scene;
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
@@ -40,6 +40,9 @@ pub struct VertexNoise {
     steep: Lattice,
     /// `smoothNoise(vec2(0.1i, s))`: s in [0, 1], so a handful of corners.
     phase: Lattice,
+    /// Per wave: the phase noise's cell column at `x = 0.1i` in lattice row 0, where value
+    /// noise's `s` (in `[0, 1)`) puts every lane.
+    phase_row0: Vec<LatticeColumn>,
     /// Chop: `smoothNoise(p.xz * 0.12)` and `smoothNoise(p.xz * 0.18)`.
     chop1: Lattice,
     chop2: Lattice,
@@ -58,18 +61,24 @@ impl VertexNoise {
                 Vec2::splat(a.max(b)),
             )
         };
+        let phase = Lattice::covering(
+            mode,
+            VERTEX_HASH,
+            Vec2::ZERO,
+            Vec2::new(0.1 * waves as f32, 1.0),
+        );
+        // The x of each wave's lookup as `displace_lanes` computes it.
+        let phase_row0 = (0..waves)
+            .map(|i| phase.column(0.1 * i as f32, 0.0))
+            .collect();
         VertexNoise {
             s: site(0.003, 0.0),
             lambda: (0..waves).map(|i| site(0.005, 10.0 * i as f32)).collect(),
             angle: (0..waves).map(|i| site(0.008, i as f32)).collect(),
             amp: (0..waves).map(|i| site(0.006, 5.0 * i as f32)).collect(),
             steep: site(0.008, 0.0),
-            phase: Lattice::covering(
-                mode,
-                VERTEX_HASH,
-                Vec2::ZERO,
-                Vec2::new(0.1 * waves as f32, 1.0),
-            ),
+            phase,
+            phase_row0,
             chop1: site(0.12, 0.0),
             chop2: site(0.18, 0.0),
         }
@@ -230,6 +239,10 @@ pub fn displace_lanes<L: Lane>(
     let s = r.s.noise_lanes(&nz.s, x * c(0.003));
     let steep = c(0.15) + c(0.1) * r.steep.noise_lanes(&nz.steep, x * c(0.008));
     let qw = steep * c(0.2);
+    // The phase noise's y is `s` for every wave: its blend weight once, and the corners
+    // each wave's column holds where every lane lies in lattice row 0 (as it does for
+    // value noise in [0, 1)).
+    let (row0, uy) = row_blend(s, 0.0);
     let mut out = V3::new(x, y, zl);
     let mut tangent = V3::new(c(1.0), c(0.0), c(0.0));
     let mut binormal = V3::new(c(0.0), c(0.0), c(1.0));
@@ -239,7 +252,11 @@ pub fn displace_lanes<L: Lane>(
         let lambda = c(w.wavelength) * (c(0.85) + c(0.3) * nl);
         let k = c(TAU) / lambda;
         let speed = c(w.speed) * (c(0.95) + c(0.1) * s);
-        let phase = nz.phase.column_lanes(0.1 * fi, s) * c(TAU);
+        let phase = if row0 {
+            nz.phase_row0[i].blend(uy)
+        } else {
+            nz.phase.column_lanes(0.1 * fi, s)
+        } * c(TAU);
         let angle = r.angle[i].noise_lanes(&nz.angle[i], x * c(0.008) + c(fi)) * c(0.15);
         let (sa, ca) = sin_cos_poly(angle);
         let (dx, dy) = (c(w.direction.x), c(w.direction.y));
