@@ -209,6 +209,25 @@ fn snap(v: f32) -> i64 {
     (v as f64 * ONE as f64 + (0.5 + OFFSET)) as i64 - OFFSET as i64
 }
 
+/// The least of three values (plain compares: the slice iterator's `min` compiled to a
+/// compare through references and a branch per step in the rasterizer's hot path).
+#[inline(always)]
+fn lowest(v: &[i64; 3]) -> i64 {
+    v[0].min(v[1]).min(v[2])
+}
+
+/// The greatest of three values (see [`lowest`]).
+#[inline(always)]
+fn highest(v: &[i64; 3]) -> i64 {
+    v[0].max(v[1]).max(v[2])
+}
+
+/// How far three values spread.
+#[inline(always)]
+fn span(v: &[i64; 3]) -> i64 {
+    highest(v) - lowest(v)
+}
+
 /// Fixed-point screen x of the centre of pixel column `px`.
 #[inline(always)]
 pub fn sample_x(px: i32) -> i64 {
@@ -311,8 +330,8 @@ impl Setup {
     ) -> Result<Setup, Reject> {
         let mut s = Self::for_interpolation(win).ok_or(Reject::Degenerate)?;
         let (x, y) = (s.x, s.y);
-        let (lo_x, hi_x) = (x.iter().min().unwrap(), x.iter().max().unwrap());
-        let (lo_y, hi_y) = (y.iter().min().unwrap(), y.iter().max().unwrap());
+        let (lo_x, hi_x) = (lowest(&x), highest(&x));
+        let (lo_y, hi_y) = (lowest(&y), highest(&y));
         // Pixels with a sample in [lo, hi]: ceil((lo - hi_off) / ONE) ..= floor((hi - lo_off) / ONE).
         let min_x = (lo_x - hi.0 + ONE - 1).div_euclid(ONE).max(0);
         let max_x = (hi_x - lo.0).div_euclid(ONE).min(width as i64 - 1);
@@ -379,7 +398,6 @@ impl Setup {
     /// magnitude (edge vectors and offsets under 9 pixels of 256 steps each).
     #[inline(always)]
     pub fn is_small(&self) -> bool {
-        let span = |v: &[i64; 3]| v.iter().max().unwrap() - v.iter().min().unwrap();
         span(&self.x) <= 7 * ONE && span(&self.y) <= 7 * ONE
     }
 
@@ -390,7 +408,6 @@ impl Setup {
     /// offset under 65, each of 256 steps, twice), so `i32` lanes hold it exactly.
     #[inline(always)]
     pub fn is_narrow(&self) -> bool {
-        let span = |v: &[i64; 3]| v.iter().max().unwrap() - v.iter().min().unwrap();
         span(&self.x) <= 7 * ONE && span(&self.y) <= (NARROW_ROWS as i64 - 1) * ONE
     }
 
