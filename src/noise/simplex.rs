@@ -223,6 +223,20 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
     c(40.0) * (n0 + n1 + n2)
 }
 
+/// The hashes of the eight corners of the cube at lattice cell `(i, j, k)`, corner
+/// `(di, dj, dk)` at `di | dj << 1 | dk << 2`: the hash [`simplex3_lanes`] takes for that
+/// corner of a lane in the cell.
+#[inline(always)]
+fn cube_of((i, j, k): (i32, i32, i32)) -> [i32; 8] {
+    let (ii, jj, kk) = (i & 255, j & 255, k & 255);
+    let mut out = [0; 8];
+    for (b, h) in out.iter_mut().enumerate() {
+        let (di, dj, dk) = ((b & 1) as i32, (b >> 1 & 1) as i32, (b >> 2) as i32);
+        *h = perm(ii + di + perm(jj + dj + perm(kk + dk)));
+    }
+    out
+}
+
 /// One corner's contribution to 2D simplex noise. A function, not a closure: closures called
 /// three times are not inlined, and kernels compiled for AVX2 need every lane operation
 /// inlined (see lane::simd_kernel!).
@@ -279,30 +293,23 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
         o[4].to_i32_array(),
         o[5].to_i32_array(),
     ];
-    let first = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
-    // (Not for one lane, which would hash eight corners for its four.)
-    let only = |v: i32| L::splat(v as f32);
-    let one_cell = L::LANES > 1
-        && i.all_in(only(first.0), only(first.0))
-        && j.all_in(only(first.1), only(first.1))
-        && k.all_in(only(first.2), only(first.2));
-    // Per lane, the four corners' hashes. When every lane lies in one cell (common for
-    // neighbouring vertices), the eight cube corners are hashed once and each lane picks its
-    // two middle corners.
-    let cube: [i32; 8] = if one_cell {
-        let (ii, jj, kk) = (first.0 & 255, first.1 & 255, first.2 & 255);
-        std::array::from_fn(|b| {
-            let (di, dj, dk) = ((b & 1) as i32, (b >> 1 & 1) as i32, (b >> 2) as i32);
-            perm(ii + di + perm(jj + dj + perm(kk + dk)))
-        })
-    } else {
-        [0; 8]
-    };
+    // Per lane, the four corners' hashes. With several lanes, the eight corners of a lane's
+    // cube are hashed once per run of lanes in that cell (neighbouring vertices mostly share
+    // one, or span two), and each lane picks its four; one lane hashes its four directly
+    // (a cube would cost it eight).
+    let mut cell = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
+    let mut cube = if L::LANES > 1 { cube_of(cell) } else { [0; 8] };
     let mut hash = [L::IArray::default(); 4];
     for l in 0..L::LANES {
         let [i1, j1, k1, i2, j2, k2] = off.map(|v| v.as_ref()[l]);
-        let h = if one_cell {
-            let at = |i: i32, j: i32, k: i32| cube[(i | j << 1 | k << 2) as usize];
+        let h = if L::LANES > 1 {
+            let here = (ia.as_ref()[l], ja.as_ref()[l], ka.as_ref()[l]);
+            if here != cell {
+                cell = here;
+                cube = cube_of(cell);
+            }
+            // The offsets are 0 or 1 (selects of 1.0 and 0.0, even for NaN lanes).
+            let at = |i: i32, j: i32, k: i32| cube[((i | j << 1 | k << 2) & 7) as usize];
             [at(0, 0, 0), at(i1, j1, k1), at(i2, j2, k2), at(1, 1, 1)]
         } else {
             let ii = ia.as_ref()[l] & 255;
