@@ -46,6 +46,42 @@ pub(super) fn unorm(c: Vec3) -> [u8; 3] {
     [to_unorm8(c.x), to_unorm8(c.y), to_unorm8(c.z)]
 }
 
+/// [`unorm`] of each colour's RGB into `out`, eight colours at a time in lanes `L` (the
+/// rest one by one): `max` with 0 takes NaN to 0 as `to_unorm8` does, and the truncating
+/// conversion of `[0.5, 255.5]` is its `as u8`, so every byte is the same. (Plain loops,
+/// not `extend` with a closure: that was a function of its own, built without the AVX2
+/// its caller is built for.)
+#[inline(always)]
+fn unorm_lanes<L: Lane<Array = [f32; 8]>>(colors: &[Vec4], out: &mut [[u8; 3]]) {
+    let mut groups = colors.chunks_exact(8);
+    let mut outs = out.chunks_exact_mut(8);
+    // A function, not a closure called three times (one LLVM keeps out of line is built
+    // without the caller's AVX2).
+    #[inline(always)]
+    fn channel<L: Lane<Array = [f32; 8]>>(cs: &[Vec4], k: usize) -> L::IArray {
+        let mut v = [0.0; 8];
+        for (d, c) in v.iter_mut().zip(cs) {
+            *d = c[k];
+        }
+        let v = L::from_array(v);
+        (v.max(L::splat(0.0)).min(L::splat(1.0)) * L::splat(255.0) + L::splat(0.5)).to_i32_array()
+    }
+    for (cs, os) in (&mut groups).zip(&mut outs) {
+        let (r, g, b) = (
+            channel::<L>(cs, 0),
+            channel::<L>(cs, 1),
+            channel::<L>(cs, 2),
+        );
+        let (r, g, b) = (r.as_ref(), g.as_ref(), b.as_ref());
+        for (l, o) in os.iter_mut().enumerate() {
+            *o = [r[l] as u8, g[l] as u8, b[l] as u8];
+        }
+    }
+    for (o, c) in outs.into_remainder().iter_mut().zip(groups.remainder()) {
+        *o = unorm(c.truncate());
+    }
+}
+
 /// The background: a colour for every pixel no primitive covers.
 pub type Background<'a> = &'a (dyn Fn(u32, u32) -> Vec3 + Sync);
 
@@ -385,13 +421,9 @@ fn shade_span_in<L: Lane<Array = [f32; 8]>>(
             next += 1;
         }
     }
-    // A plain loop, not `extend` with a closure: that was a function of its own, built
-    // without the AVX2 this is built for.
     color8.clear();
     color8.resize(color.len(), [0; 3]);
-    for (c8, c) in color8.iter_mut().zip(color.iter()) {
-        *c8 = unorm(c.truncate());
-    }
+    unorm_lanes::<L>(color, color8);
     // Each sample takes its colour.
     let take = Take {
         slot,
@@ -761,5 +793,69 @@ impl Interpolated {
             ddx: &self.ddx[..n],
             ddy: &self.ddy[..n],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`unorm_lanes`] in the AVX2 build (the CPU has AVX2: the caller checks).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn unorm_avx2(colors: &[Vec4], out: &mut [[u8; 3]]) {
+        unorm_lanes::<crate::lane::F8Avx>(colors, out)
+    }
+
+    #[test]
+    fn colours_in_lanes_are_the_scalar_bytes() {
+        // NaN, infinities, signed zeros, out of range and values at every rounding edge,
+        // in runs of 0 to 40 colours (whole groups of eight and a remainder), in both builds.
+        let special = [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            0.0,
+            -1.0,
+            2.0,
+            1.0,
+            0.5 / 255.0,
+            0.5 / 255.0 - 1e-9,
+            254.5 / 255.0,
+            f32::MIN_POSITIVE,
+        ];
+        let mut rng = crate::geometry::rng::Rng::new(9);
+        let mut values: Vec<f32> = special.to_vec();
+        values.extend((0..500).map(|k| {
+            // Near the midpoints between levels, and anywhere in [-0.2, 1.2].
+            if k % 2 == 0 {
+                ((k / 2 % 256) as f32 + 0.5) / 255.0 + rng.uniform(-1e-6, 1e-6)
+            } else {
+                rng.uniform(-0.2, 1.2)
+            }
+        }));
+        let mut checked = 0;
+        for len in 0..=40 {
+            let colors: Vec<Vec4> = (0..len)
+                .map(|k| {
+                    let v = |j: usize| values[(k * 7 + j * 3 + len) % values.len()];
+                    Vec4::new(v(0), v(1), v(2), v(3))
+                })
+                .collect();
+            let want: Vec<[u8; 3]> = colors.iter().map(|c| unorm(c.truncate())).collect();
+            let mut got = vec![[7; 3]; len];
+            unorm_lanes::<F8>(&colors, &mut got);
+            assert_eq!(got, want, "baseline, {len} colours");
+            #[cfg(target_arch = "x86_64")]
+            if crate::lane::has_avx2() {
+                let mut got = vec![[7; 3]; len];
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                unsafe { unorm_avx2(&colors, &mut got) };
+                assert_eq!(got, want, "AVX2, {len} colours");
+            }
+            checked += len;
+        }
+        assert_eq!(checked, 820);
     }
 }
