@@ -301,8 +301,6 @@ impl Lattice {
 /// phase noise asks this of every wave at every vertex, with `y` in `[0, 1)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LatticeColumn {
-    /// The lattice row (`floor(y)` of every lane).
-    pub row: f32,
     corners: [f32; 4],
     ux: f32,
 }
@@ -313,7 +311,6 @@ impl Lattice {
         let fx = floor(x);
         let (ix, iy) = (fx as i32, row as i32);
         LatticeColumn {
-            row,
             corners: [
                 self.corner(ix, iy),
                 self.corner(ix + 1, iy),
@@ -326,9 +323,9 @@ impl Lattice {
 }
 
 impl LatticeColumn {
-    /// [`Lattice::column_lanes`]`(x, y)` where every lane of `floor(y)` is [`Self::row`]
-    /// (the caller checks) and `uy = smooth(y - floor(y))` ([`row_blend`]): the same
-    /// operations on the same values.
+    /// [`Lattice::column_lanes`]`(x, y)` where every lane of `floor(y)` is the row the
+    /// column was made for (the caller checks, [`row_blend`]) and `uy = smooth(y -
+    /// floor(y))`: the same operations on the same values.
     #[inline(always)]
     pub fn blend<L: Lane>(&self, uy: L) -> L {
         let [a, b, c, d] = self.corners.map(L::splat);
