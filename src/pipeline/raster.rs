@@ -22,6 +22,7 @@ use super::bin::Chunk;
 use super::clip::{classify, ClipVertex, Clipped};
 use super::draw::{triangle_ref, ClippedTri, Draw, PrimRef, NONE, PIECE_BITS};
 use super::probe::{FragmentCounts, Probe, Span};
+use super::setup;
 use super::setup::{sample_x, to_window, Edge, Reject, SamplePattern, Setup};
 use super::stats::Counters;
 use super::triage;
@@ -473,9 +474,18 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool, V: EdgeLanes>(
             c.triangles_in += fates.culled + fates.hidden;
             c.triangles_culled += fates.culled;
             c.triangles_hidden += fates.hidden;
-            for k in fates.each_work() {
-                let r = triangle_ref(base + b0 + k);
-                raster_triangle::<COUNT, RASTER, V>(draw, ch.draw, batch[k], r, vis, o);
+            #[cfg(target_arch = "x86_64")]
+            let eights = V::AVX2 && RASTER;
+            #[cfg(not(target_arch = "x86_64"))]
+            let eights = false;
+            if eights {
+                #[cfg(target_arch = "x86_64")]
+                raster_work_in_eights::<COUNT, V>(draw, ch.draw, base + b0, batch, &fates, vis, o);
+            } else {
+                for k in fates.each_work() {
+                    let r = triangle_ref(base + b0 + k);
+                    raster_triangle::<COUNT, RASTER, V>(draw, ch.draw, batch[k], r, vis, o);
+                }
             }
             vis.refresh(&mut o.dirty);
         }
@@ -485,6 +495,110 @@ fn raster_chunk<const COUNT: bool, const RASTER: bool, V: EdgeLanes>(
     let dropped = (ch.end - ch.start - live) as u64;
     o.counters.triangles_in += dropped;
     o.counters.triangles_culled += dropped;
+}
+
+/// The batch's work triangles (`first`: the global number of `batch[0]`) as
+/// [`raster_triangle`] takes them one at a time, but those that need no clipping set up
+/// eight at a time ([`setup::eight`]), the large ones of them still one at a time. The same
+/// counters and rasterization; only the order differs (clipped and large triangles after
+/// the others of their group or batch), which the visibility buffer does not see.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn raster_work_in_eights<const COUNT: bool, V: EdgeLanes>(
+    draw: &Draw<'_>,
+    d: usize,
+    first: usize,
+    batch: &[[u32; 3]],
+    fates: &triage::Triage,
+    vis: &VisBuffer,
+    o: &mut RasterOut,
+) {
+    let mut g = Group {
+        tris: [[0; 3]; 8],
+        slot: [0; 8],
+        n: 0,
+        out: setup::Eight::default(),
+    };
+    for (w, (&work, &inside)) in fates.work.iter().zip(&fates.inside).enumerate() {
+        let mut bits = work & inside;
+        while bits != 0 {
+            let k = w * 64 + bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            (g.tris[g.n], g.slot[g.n]) = (batch[k], k);
+            g.n += 1;
+            if g.n == 8 {
+                raster_eight::<COUNT, V>(draw, d, first, batch, &mut g, vis, o);
+            }
+        }
+    }
+    if g.n > 0 {
+        raster_eight::<COUNT, V>(draw, d, first, batch, &mut g, vis, o);
+    }
+    for (w, (&work, &inside)) in fates.work.iter().zip(&fates.inside).enumerate() {
+        let mut bits = work & !inside;
+        while bits != 0 {
+            let k = w * 64 + bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            raster_triangle::<COUNT, true, V>(draw, d, batch[k], triangle_ref(first + k), vis, o);
+        }
+    }
+}
+
+/// Up to eight triangles that [`raster_eight`] sets up together.
+#[cfg(target_arch = "x86_64")]
+struct Group {
+    tris: [[u32; 3]; 8],
+    /// Each one's place in the batch.
+    slot: [usize; 8],
+    n: usize,
+    out: setup::Eight,
+}
+
+/// [`raster_work_in_eights`] for one group (emptied after). A function, not a closure: a
+/// closure is compiled on its own, without the caller's AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn raster_eight<const COUNT: bool, V: EdgeLanes>(
+    draw: &Draw<'_>,
+    d: usize,
+    first: usize,
+    batch: &[[u32; 3]],
+    g: &mut Group,
+    vis: &VisBuffer,
+    o: &mut RasterOut,
+) {
+    let live = (1u32 << g.n) - 1;
+    g.n = 0;
+    let rules = setup::Rules {
+        width: vis.width,
+        height: vis.height,
+        pattern: &vis.pattern,
+        cull: draw.cull,
+    };
+    let e = &mut g.out;
+    // SAFETY: `V::AVX2` holds only for the AVX2 lanes, made only after `has_avx2`.
+    unsafe { setup::eight::set_up(&draw.vertices.pos, &g.tris, live, &rules, e) };
+    let c = &mut o.counters;
+    let count = |m: u32| m.count_ones() as u64;
+    c.triangles_in += count(live & !e.scalar);
+    c.triangles_degenerate += count(e.degenerate);
+    c.triangles_no_sample += count(e.no_sample);
+    c.triangles_set_up += count(e.ok | e.back);
+    c.triangles_backface += count(e.back);
+    let mut ok = e.ok;
+    while ok != 0 {
+        let l = ok.trailing_zeros() as usize;
+        ok &= ok - 1;
+        let r = triangle_ref(first + g.slot[l]);
+        raster_setup::<COUNT, true, V>(vis, &e.setups[l], r, &mut o.counters, &mut o.dirty);
+    }
+    let mut large = e.scalar;
+    while large != 0 {
+        let l = large.trailing_zeros() as usize;
+        large &= large - 1;
+        let k = g.slot[l];
+        raster_triangle::<COUNT, true, V>(draw, d, batch[k], triangle_ref(first + k), vis, o);
+    }
 }
 
 /// Clips, sets up and rasterizes triangle `r` (vertex indices `tri`), which the front end
@@ -797,6 +911,9 @@ fn rasterize<const COUNT: bool, V: EdgeLanes>(
 /// as two halves unless the whole crate is built for AVX2). The same integer operations and
 /// results either way.
 pub(super) trait EdgeLanes: Copy {
+    /// Whether this is the AVX2 build's type: then the CPU has AVX2, and triangles are set
+    /// up eight at a time ([`setup::eight`]).
+    const AVX2: bool = false;
     fn from_array(a: [i32; 8]) -> Self;
     fn splat(v: i32) -> Self;
     /// Bit `l` set where every edge `k` has `row[k] + along[k][l] >= min[k][l]`.
@@ -829,6 +946,7 @@ mod avx2_lanes {
     pub(in crate::pipeline) struct I8Avx(__m256i);
 
     impl super::EdgeLanes for I8Avx {
+        const AVX2: bool = true;
         #[inline(always)]
         fn from_array(a: [i32; 8]) -> Self {
             // SAFETY: see the module's note; the load reads the eight lanes of `a`.
@@ -861,8 +979,24 @@ mod avx2_lanes {
 fn narrow_lanes<V: EdgeLanes>(s: &Setup, edges: &[Edge; 3]) -> (u32, [V; 3], [V; 3]) {
     // (The narrow paths' boxes are at most 8 pixels wide.)
     let live = (1u32 << (s.max_x - s.min_x + 1).clamp(0, 8)) - 1;
-    let along = edges.map(|e| V::from_array(std::array::from_fn(|l| l as i32 * e.step_x as i32)));
-    let min = s.min_edge.map(|m| V::splat(m as i32));
+    // Written out without closures: the arrays' `map` was left as a function of its own
+    // (compiled without AVX2, calling the lane intrinsics) once the rasterizer grew its
+    // eight-lane setup.
+    let steps = |k: usize| {
+        let step = edges[k].step_x as i32;
+        [0, 1, 2, 3, 4, 5, 6, 7].map(|l| l * step)
+    };
+    let along = [
+        V::from_array(steps(0)),
+        V::from_array(steps(1)),
+        V::from_array(steps(2)),
+    ];
+    let m = &s.min_edge;
+    let min = [
+        V::splat(m[0] as i32),
+        V::splat(m[1] as i32),
+        V::splat(m[2] as i32),
+    ];
     (live, along, min)
 }
 

@@ -10,6 +10,7 @@
 //! Window depth is `z_ndc * 0.5 + 0.5` (glDepthRange 0..1), interpolated linearly in screen
 //! space, as on the GPU.
 
+use super::draw::Cull;
 use crate::lane::Lane;
 use glam::Vec4;
 
@@ -481,6 +482,286 @@ impl Setup {
     }
 }
 
+/// What [`eight::set_up`] decided for up to eight triangles, a bit per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct Eight {
+    /// The set-up triangles, valid in the lanes of `ok`.
+    pub setups: [Setup; 8],
+    /// Set up and kept.
+    pub ok: u32,
+    /// Set up and back-facing, where the draw culls those (not in `ok`, no setup written).
+    pub back: u32,
+    /// [`Reject::Degenerate`].
+    pub degenerate: u32,
+    /// [`Reject::NoSample`].
+    pub no_sample: u32,
+    /// Lanes not small enough for the lanes' `i32` arithmetic: left to [`Setup::with_samples`].
+    pub scalar: u32,
+}
+
+/// What [`eight::set_up`] sets triangles up for: the target's size, its sample pattern and
+/// the draw's face culling.
+pub struct Rules<'a> {
+    pub width: u32,
+    pub height: u32,
+    pub pattern: &'a SamplePattern,
+    pub cull: Cull,
+}
+
+impl Default for Eight {
+    fn default() -> Self {
+        Eight {
+            setups: [Setup::EMPTY; 8],
+            ok: 0,
+            back: 0,
+            degenerate: 0,
+            no_sample: 0,
+            scalar: 0,
+        }
+    }
+}
+
+/// Triangle setup eight at a time in AVX2 lanes: exactly [`Setup::with_samples`]'s result
+/// for every lane whose snapped corners span at most 127 pixels each way (nearly all of a
+/// frame's triangles), the rest left to it. Set up one at a time, a triangle cost some 250
+/// instructions, mostly the scalar `i64` work on six coordinates; in lanes the original
+/// frame's setup+raster fell from 2.19 G to 1.96 G instructions at one sample (4.69 G to
+/// 4.41 G at four).
+#[cfg(target_arch = "x86_64")]
+pub mod eight {
+    use super::{Eight, Rules, Setup, ONE};
+    use glam::Vec4;
+    use std::arch::x86_64::*;
+
+    /// The lanes' spans bound: 127 pixels. Every value below then fits `i32`: corner
+    /// differences are under 2^15, so products of two under 2^30 and areas under 2^31; so
+    /// are edge values at the samples of a one-pixel box, which lie within a pixel of the
+    /// corners' box.
+    const SMALL: i32 = 127 * ONE as i32;
+
+    /// Sets up the triangles `tris` (vertex indices into `pos`, window positions inside the
+    /// guard band, as [`Setup::new`] needs) in the lanes of `live` into `out` (only its
+    /// lanes of `ok` are written), those that `cull` drops left out of `ok`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    ///
+    /// # Panics
+    /// If an index of any lane, live or not, is out of `pos`.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn set_up(
+        pos: &[Vec4],
+        tris: &[[u32; 3]; 8],
+        live: u32,
+        rules: &Rules<'_>,
+        out: &mut Eight,
+    ) {
+        let Rules {
+            width,
+            height,
+            pattern,
+            cull,
+        } = *rules;
+        let most = tris.as_flattened().iter().fold(0, |m, &i| m.max(i));
+        assert!(
+            (most as usize) < pos.len(),
+            "vertex {most} of {}",
+            pos.len()
+        );
+        // SAFETY: every index is in range (just checked).
+        let [v0, v1, v2] = [0, 1, 2].map(|c| unsafe { corner(pos, tris, c) });
+        let (x, y) = (
+            [v0[0], v1[0], v2[0]].map(|v| snap(v)),
+            [v0[1], v1[1], v2[1]].map(|v| snap(v)),
+        );
+        let (z, w) = ([v0[2], v1[2], v2[2]], [v0[3], v1[3], v2[3]]);
+        let (sub, mul) = (_mm256_sub_epi32, _mm256_mullo_epi32);
+        let lo = |v: [__m256i; 3]| _mm256_min_epi32(_mm256_min_epi32(v[0], v[1]), v[2]);
+        let hi = |v: [__m256i; 3]| _mm256_max_epi32(_mm256_max_epi32(v[0], v[1]), v[2]);
+        let splat = _mm256_set1_epi32;
+        let mask = |v: __m256i| _mm256_movemask_ps(_mm256_castsi256_ps(v)) as u32;
+        let (lo_x, hi_x, lo_y, hi_y) = (lo(x), hi(x), lo(y), hi(y));
+        let large = mask(_mm256_or_si256(
+            _mm256_cmpgt_epi32(sub(hi_x, lo_x), splat(SMALL)),
+            _mm256_cmpgt_epi32(sub(hi_y, lo_y), splat(SMALL)),
+        ));
+        let area = sub(
+            mul(sub(x[1], x[0]), sub(y[2], y[0])),
+            mul(sub(y[1], y[0]), sub(x[2], x[0])),
+        );
+        let zero = _mm256_setzero_si256();
+        let degenerate = mask(_mm256_cmpeq_epi32(area, zero));
+        // Counter-clockwise: corners 1 and 2 swapped where the area is negative.
+        let neg = _mm256_cmpgt_epi32(zero, area);
+        let swap = |v: [__m256i; 3]| {
+            [
+                v[0],
+                _mm256_blendv_epi8(v[1], v[2], neg),
+                _mm256_blendv_epi8(v[2], v[1], neg),
+            ]
+        };
+        let negf = _mm256_castsi256_ps(neg);
+        let swapf = |v: [__m256; 3]| {
+            [
+                v[0],
+                _mm256_blendv_ps(v[1], v[2], negf),
+                _mm256_blendv_ps(v[2], v[1], negf),
+            ]
+        };
+        let (x, y, z, w) = (swap(x), swap(y), swapf(z), swapf(w));
+        let area = _mm256_abs_epi32(area);
+        // Pixels with a sample in the box (`build`'s bounds; `>> 8` is its `div_euclid`).
+        let (plo, phi) = (pattern.lo, pattern.hi);
+        let shr = |v: __m256i| _mm256_srai_epi32::<{ super::SUBPIXEL_BITS as i32 }>(v);
+        let min_x = _mm256_max_epi32(
+            shr(_mm256_add_epi32(lo_x, splat(ONE as i32 - 1 - phi.0 as i32))),
+            zero,
+        );
+        let min_y = _mm256_max_epi32(
+            shr(_mm256_add_epi32(lo_y, splat(ONE as i32 - 1 - phi.1 as i32))),
+            zero,
+        );
+        let max_x = _mm256_min_epi32(shr(sub(hi_x, splat(plo.0 as i32))), splat(width as i32 - 1));
+        let max_y = _mm256_min_epi32(
+            shr(sub(hi_y, splat(plo.1 as i32))),
+            splat(height as i32 - 1),
+        );
+        let empty = mask(_mm256_or_si256(
+            _mm256_cmpgt_epi32(min_x, max_x),
+            _mm256_cmpgt_epi32(min_y, max_y),
+        ));
+        // Edge k runs from corner k + 1 to corner k + 2; the fill rule's bound is 0 for top
+        // and left edges (`bias`), 1 otherwise.
+        let edge = |k: usize| {
+            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+            let (dx, dy) = (sub(x[b], x[a]), sub(y[b], y[a]));
+            let top = _mm256_and_si256(_mm256_cmpeq_epi32(dy, zero), _mm256_cmpgt_epi32(dx, zero));
+            let top_left = _mm256_or_si256(top, _mm256_cmpgt_epi32(zero, dy));
+            (dx, dy, a, _mm256_add_epi32(splat(1), top_left))
+        };
+        let edges = [edge(0), edge(1), edge(2)];
+        // A one-pixel box is kept only where one of its samples is covered.
+        let one = mask(_mm256_and_si256(
+            _mm256_cmpeq_epi32(min_x, max_x),
+            _mm256_cmpeq_epi32(min_y, max_y),
+        ));
+        let mut uncovered = 0;
+        let open = live & !(large | degenerate | empty);
+        if one & open != 0 {
+            let (px, py) = (_mm256_slli_epi32::<8>(min_x), _mm256_slli_epi32::<8>(min_y));
+            let mut covered = zero;
+            for &(ox, oy) in &pattern.offsets {
+                let (sx, sy) = (
+                    _mm256_add_epi32(px, splat(ox as i32)),
+                    _mm256_add_epi32(py, splat(oy as i32)),
+                );
+                let mut out = zero;
+                for &(dx, dy, a, m) in &edges {
+                    let e = sub(mul(dx, sub(sy, y[a])), mul(dy, sub(sx, x[a])));
+                    out = _mm256_or_si256(out, _mm256_cmpgt_epi32(m, e));
+                }
+                covered = _mm256_or_si256(covered, _mm256_andnot_si256(out, splat(-1)));
+            }
+            uncovered = one & !mask(covered);
+        }
+        let scalar = live & large;
+        let degenerate = live & !large & degenerate;
+        let no_sample = (live & !large & !degenerate & empty) | (open & uncovered);
+        let negs = mask(neg);
+        // Front-facing (`Setup::front_facing`) where corners were swapped.
+        let back = if cull.drops(false) { !negs } else { 0 } & open & !uncovered;
+        let ok = open & !uncovered & !back;
+        (out.ok, out.back) = (ok, back);
+        (out.degenerate, out.no_sample, out.scalar) = (degenerate, no_sample, scalar);
+        if ok == 0 {
+            return;
+        }
+        let ints = |v: __m256i| {
+            let mut a = [0i32; 8];
+            // SAFETY: a store of eight 32-bit lanes into an array of eight.
+            unsafe { _mm256_storeu_si256(a.as_mut_ptr().cast(), v) };
+            a
+        };
+        let floats = |v: __m256| {
+            let mut a = [0f32; 8];
+            // SAFETY: as above.
+            unsafe { _mm256_storeu_ps(a.as_mut_ptr(), v) };
+            a
+        };
+        let (x, y, me) = (x.map(ints), y.map(ints), edges.map(|e| ints(e.3)));
+        let (z, w, area) = (z.map(floats), w.map(floats), ints(area));
+        let bounds = [min_x, min_y, max_x, max_y].map(ints);
+        let mut rest = ok;
+        while rest != 0 {
+            let k = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            out.setups[k] = Setup {
+                x: [0, 1, 2].map(|c| x[c][k] as i64),
+                y: [0, 1, 2].map(|c| y[c][k] as i64),
+                z: [0, 1, 2].map(|c| z[c][k]),
+                inv_w: [0, 1, 2].map(|c| w[c][k]),
+                order: if negs >> k & 1 != 0 {
+                    [0, 2, 1]
+                } else {
+                    [0, 1, 2]
+                },
+                area: area[k] as i64,
+                min_edge: [0, 1, 2].map(|c| me[c][k] as i64),
+                min_x: bounds[0][k],
+                min_y: bounds[1][k],
+                max_x: bounds[2][k],
+                max_y: bounds[3][k],
+            };
+        }
+    }
+
+    /// Corner `c`'s window x, y, z and `1/w` of each lane's triangle (the positions loaded
+    /// whole and transposed).
+    ///
+    /// # Safety
+    /// Every index of `tris` must address a position of `pos`.
+    #[target_feature(enable = "avx2")]
+    unsafe fn corner(pos: &[Vec4], tris: &[[u32; 3]; 8], c: usize) -> [__m256; 4] {
+        // SAFETY: the index is in range (the caller's contract).
+        let at = |k: usize| __m128::from(unsafe { *pos.get_unchecked(tris[k][c] as usize) });
+        // Lanes k and k + 4 share a register: [v0 | v4], [v1 | v5], ...
+        let a = [0, 1, 2, 3].map(|k| _mm256_set_m128(at(k + 4), at(k)));
+        let (t0, t1) = (
+            _mm256_unpacklo_ps(a[0], a[1]),
+            _mm256_unpackhi_ps(a[0], a[1]),
+        );
+        let (t2, t3) = (
+            _mm256_unpacklo_ps(a[2], a[3]),
+            _mm256_unpackhi_ps(a[2], a[3]),
+        );
+        [
+            _mm256_shuffle_ps::<0x44>(t0, t2),
+            _mm256_shuffle_ps::<0xee>(t0, t2),
+            _mm256_shuffle_ps::<0x44>(t1, t3),
+            _mm256_shuffle_ps::<0xee>(t1, t3),
+        ]
+    }
+
+    /// [`super::snap`] of eight coordinates (the same `f64` operations; the guard band keeps
+    /// the results below 2^25 in magnitude).
+    #[target_feature(enable = "avx2")]
+    fn snap(v: __m256) -> __m256i {
+        const OFFSET: f64 = (1u64 << 26) as f64;
+        let half = |h: __m128| {
+            let d = _mm256_add_pd(
+                _mm256_mul_pd(_mm256_cvtps_pd(h), _mm256_set1_pd(ONE as f64)),
+                _mm256_set1_pd(0.5 + OFFSET),
+            );
+            _mm256_cvttpd_epi32(d)
+        };
+        let t = _mm256_set_m128i(
+            half(_mm256_extractf128_ps::<1>(v)),
+            half(_mm256_castps256_ps128(v)),
+        );
+        _mm256_sub_epi32(t, _mm256_set1_epi32(OFFSET as i32))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -519,5 +800,110 @@ mod tests {
         assert!(kept > 20_000, "{kept}");
         let flat = [Vec4::new(1.0, 1.0, 0.5, 1.0); 3];
         assert!(Setup::for_interpolation(flat).is_none());
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eight_lanes_set_up_as_one_triangle_at_a_time() {
+        // Random triangles (most under 3 pixels, on the 1/256 grid or at pixel centres so
+        // that samples fall on edges, some degenerate, some large, either winding) in random
+        // live lanes: each lane has `with_samples`'s result exactly, large ones left to it.
+        if !crate::lane::has_avx2() {
+            return;
+        }
+        let mut rng = crate::geometry::rng::Rng::new(11);
+        let (w, h) = (40u32, 30u32);
+        let mut seen = [0usize; 4];
+        for round in 0..6000 {
+            let count = [1, 2, 4, 8, 16][round % 5];
+            let pattern = SamplePattern::standard(count);
+            let mut pos = Vec::new();
+            let mut tris = [[0u32; 3]; 8];
+            for tri in tris.iter_mut() {
+                let size = match rng.uniform(0.0, 10.0) as u32 {
+                    0 => [12.0, 80.0, 200.0][rng.uniform(0.0, 3.0) as usize % 3],
+                    1 => 0.0,
+                    2..=4 => 0.5,
+                    _ => 2.0,
+                };
+                let (cx, cy) = (
+                    rng.uniform(-4.0, w as f32 + 4.0),
+                    rng.uniform(-4.0, h as f32 + 4.0),
+                );
+                let grid = rng.uniform(0.0, 3.0) as u32;
+                for c in tri.iter_mut() {
+                    let mut v = |o: f32| {
+                        let t = o + rng.uniform(-size, size);
+                        match grid {
+                            0 => (t * 256.0).round() / 256.0,
+                            1 => t.floor() + 0.5,
+                            _ => t,
+                        }
+                    };
+                    let (x, y) = (v(cx), v(cy));
+                    *c = pos.len() as u32;
+                    pos.push(Vec4::new(
+                        x,
+                        y,
+                        rng.uniform(0.0, 1.0),
+                        rng.uniform(0.01, 2.0),
+                    ));
+                }
+                if rng.uniform(0.0, 8.0) < 1.0 {
+                    tri[2] = tri[1]; // degenerate
+                }
+            }
+            let live = rng.uniform(0.0, 256.0) as u32 & 0xff;
+            let mut e = Eight::default();
+            let cull = [Cull::None, Cull::Back][round / 5 % 2];
+            let rules = Rules {
+                width: w,
+                height: h,
+                pattern: &pattern,
+                cull,
+            };
+            // SAFETY: the CPU supports AVX2 (checked above).
+            unsafe { eight::set_up(&pos, &tris, live, &rules, &mut e) };
+            for (k, tri) in tris.iter().enumerate() {
+                let bit = 1 << k;
+                let bits =
+                    [e.ok | e.back, e.degenerate, e.no_sample, e.scalar].map(|b| b & bit != 0);
+                if live & bit == 0 {
+                    assert_eq!(bits, [false; 4], "dead lane {k}");
+                    assert_eq!(e.back & bit, 0);
+                    continue;
+                }
+                assert_eq!(bits.iter().filter(|&&b| b).count(), 1, "lane {k}: {bits:?}");
+                let win = tri.map(|i| pos[i as usize]);
+                let want = Setup::with_samples(win, w, h, &pattern);
+                let small = {
+                    let (x, y) = (win.map(|p| snap(p.x)), win.map(|p| snap(p.y)));
+                    span(&x) <= 127 * ONE && span(&y) <= 127 * ONE
+                };
+                if !small {
+                    assert!(bits[3], "lane {k}: large, so left to the scalar setup");
+                    seen[3] += 1;
+                    continue;
+                }
+                match want {
+                    Ok(s) => {
+                        assert!(bits[0], "lane {k}: {win:?}");
+                        assert_eq!(e.back & bit != 0, cull.drops(s.front_facing()), "lane {k}");
+                        if e.ok & bit != 0 {
+                            assert_eq!(e.setups[k], s, "lane {k}: {win:?}");
+                        }
+                        seen[0] += 1;
+                    }
+                    Err(Reject::Degenerate) => {
+                        assert!(bits[1], "lane {k}: {win:?}");
+                        seen[1] += 1;
+                    }
+                    Err(Reject::NoSample) => {
+                        assert!(bits[2], "lane {k}: {win:?} with {count} samples");
+                        seen[2] += 1;
+                    }
+                }
+            }
+        }
+        assert!(seen.iter().all(|&n| n > 500), "{seen:?}");
     }
 }

@@ -31,6 +31,8 @@ pub enum Fate {
 pub struct Triage {
     /// Triangles to clip and set up ([`Fate::Work`]).
     pub work: [u64; MAX / 64],
+    /// Those of `work` with every corner in window form ([`Codes::Inside`]: no clipping).
+    pub inside: [u64; MAX / 64],
     pub culled: u64,
     pub hidden: u64,
 }
@@ -43,6 +45,12 @@ impl Triage {
             Fate::Hidden => self.hidden += 1,
             Fate::Work => self.work[w] |= b,
         }
+    }
+
+    /// Whether work triangle `k` needs no clipping.
+    #[inline(always)]
+    pub fn is_inside(&self, k: usize) -> bool {
+        self.inside[k / 64] >> (k % 64) & 1 != 0
     }
 
     /// The batch's triangles to go on with, in order.
@@ -86,7 +94,11 @@ pub fn triage(vb: &VertexBuffer, tris: &[[u32; 3]], vis: &VisBuffer, coarse: boo
         done = unsafe { avx2::triage(vb, tris, vis, coarse, &mut t) };
     }
     for (k, &tri) in tris.iter().enumerate().skip(done) {
-        t.set(k, fate(vb, tri, vis, coarse));
+        let f = fate(vb, tri, vis, coarse);
+        t.set(k, f);
+        if f == Fate::Work && by_codes(tri.map(|i| vb.code[i as usize])) == Codes::Inside {
+            t.inside[k / 64] |= 1 << (k % 64);
+        }
     }
     t
 }
@@ -148,6 +160,7 @@ mod avx2 {
             let work = !(culled | hidden) & 0xff;
             let (w, at) = (g / 8, g % 8 * 8);
             t.work[w] |= (work as u64) << at;
+            t.inside[w] |= ((work & inside) as u64) << at;
             t.culled += culled.count_ones() as u64;
             t.hidden += hidden.count_ones() as u64;
         }
@@ -375,7 +388,10 @@ mod tests {
                     match (want, got[k]) {
                         (Fate::Culled, false) => culled += 1,
                         (Fate::Hidden, false) => hidden += 1,
-                        (Fate::Work, true) => {}
+                        (Fate::Work, true) => {
+                            let codes = tri.map(|i| vb.code[i as usize]);
+                            assert_eq!(t.is_inside(k), by_codes(codes) == Codes::Inside);
+                        }
                         (want, got) => panic!("triangle {k} {tri:?}: {want:?}, lanes {got:?}"),
                     }
                 }
