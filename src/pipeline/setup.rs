@@ -716,12 +716,16 @@ pub mod eight {
     }
 
     /// Corner `c`'s window x, y, z and `1/w` of each lane's triangle (the positions loaded
-    /// whole and transposed).
+    /// whole and transposed; the front end's coarse test reads them too).
     ///
     /// # Safety
     /// Every index of `tris` must address a position of `pos`.
     #[target_feature(enable = "avx2")]
-    unsafe fn corner(pos: &[Vec4], tris: &[[u32; 3]; 8], c: usize) -> [__m256; 4] {
+    pub(in crate::pipeline) unsafe fn corner(
+        pos: &[Vec4],
+        tris: &[[u32; 3]; 8],
+        c: usize,
+    ) -> [__m256; 4] {
         // SAFETY: the index is in range (the caller's contract).
         let at = |k: usize| __m128::from(unsafe { *pos.get_unchecked(tris[k][c] as usize) });
         // Lanes k and k + 4 share a register: [v0 | v4], [v1 | v5], ...

@@ -119,6 +119,7 @@ mod avx2 {
     use super::Triage;
     use crate::pipeline::clip::{by_codes, Codes};
     use crate::pipeline::raster::{VisBuffer, TILE_BITS};
+    use crate::pipeline::setup::eight;
     use crate::pipeline::vertex::VertexBuffer;
     use std::arch::x86_64::*;
 
@@ -153,8 +154,11 @@ mod avx2 {
             }
             let mut hidden = 0;
             if coarse && inside != 0 {
-                // SAFETY: every index is in range (`indices_in` above).
-                let corners = [0, 1, 2].map(|c| unsafe { corner(vb, group, c) });
+                let corners = [0, 1, 2].map(|c| {
+                    // SAFETY: every index is in range (`indices_in` above).
+                    let [x, y, z, _] = unsafe { eight::corner(&vb.pos, group, c) };
+                    [x, y, z]
+                });
                 hidden = coarse_test(&corners, inside, vis);
             }
             let work = !(culled | hidden) & 0xff;
@@ -165,32 +169,6 @@ mod avx2 {
             t.hidden += hidden.count_ones() as u64;
         }
         groups * 8
-    }
-
-    /// Corner `c`'s window x, y and z of each of the group's triangles, one lane each:
-    /// the eight positions loaded whole and transposed.
-    ///
-    /// # Safety
-    /// Every index of `group` must address a position of `vb`.
-    #[target_feature(enable = "avx2")]
-    unsafe fn corner(vb: &VertexBuffer, group: &[[u32; 3]; 8], c: usize) -> [__m256; 3] {
-        // SAFETY: the index is in range (the caller's contract).
-        let p = |k: usize| __m128::from(unsafe { *vb.pos.get_unchecked(group[k][c] as usize) });
-        // Lanes k and k + 4 share a register: [v0 | v4], [v1 | v5], ...
-        let a = [0, 1, 2, 3].map(|k| _mm256_set_m128(p(k + 4), p(k)));
-        let (t0, t1) = (
-            _mm256_unpacklo_ps(a[0], a[1]),
-            _mm256_unpackhi_ps(a[0], a[1]),
-        );
-        let (t2, t3) = (
-            _mm256_unpacklo_ps(a[2], a[3]),
-            _mm256_unpackhi_ps(a[2], a[3]),
-        );
-        [
-            _mm256_shuffle_ps::<0x44>(t0, t2),
-            _mm256_shuffle_ps::<0xee>(t0, t2),
-            _mm256_shuffle_ps::<0x44>(t1, t3),
-        ]
     }
 
     /// [`VisBuffer::hides`] of the `inside` lanes of eight triangles (`corners[c]`: corner
