@@ -525,7 +525,7 @@ impl Default for Eight {
 /// for every lane whose snapped corners span at most 127 pixels each way (nearly all of a
 /// frame's triangles), the rest left to it. Set up one at a time, a triangle cost some 250
 /// instructions, mostly the scalar `i64` work on six coordinates; in lanes the original
-/// frame's setup+raster fell from 2.19 G to 1.96 G instructions at one sample (4.69 G to
+/// frame's setup+raster fell from 2.19 G to 1.97 G instructions at one sample (4.69 G to
 /// 4.41 G at four).
 #[cfg(target_arch = "x86_64")]
 pub mod eight {
