@@ -185,20 +185,33 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
     if L::LANES > 1 && i.all_in(only(i0), only(i0)) && j.all_in(only(j0), only(j0)) {
         // Neighbouring vertices mostly share one skewed cell: its four corners hashed once,
         // the middle corner picked lane by lane (the same gradients as below).
-        let (ii, jj) = (i0 & 255, j0 & 255);
-        let g = |h: i32| GRAD2[(h & 7) as usize];
-        let (g0, g10, g01, g2) = (
-            g(perm(ii + perm(jj))),
-            g(perm(ii + 1 + perm(jj))),
-            g(perm(ii + perm(jj + 1))),
-            g(perm(ii + 1 + perm(jj + 1))),
-        );
+        let [g0, g10, g01, g2] = cell_gradients(i0, j0);
         let gx1 = i1.gt_select(c(0.5), c(g10.0), c(g01.0));
         let gy1 = i1.gt_select(c(0.5), c(g10.1), c(g01.1));
         let n0 = corner(c(0.5) - x0 * x0 - y0 * y0, c(g0.0), c(g0.1), x0, y0);
         let n1 = corner(c(0.5) - x1 * x1 - y1 * y1, gx1, gy1, x1, y1);
         let n2 = corner(c(0.5) - x2 * x2 - y2 * y2, c(g2.0), c(g2.1), x2, y2);
         return c(40.0) * (n0 + n1 + n2);
+    }
+    if L::LANES > 1 {
+        // Or two cells, the first lane's and the last's (a row's vertices crossing a cell
+        // edge): both cells' corners hashed once, each lane picking its cell's. `da` and
+        // `db` are 0 exactly in lanes of the first and last cell (NaN lanes fail the test).
+        let (il, jl) = (ia.as_ref()[L::LANES - 1], ja.as_ref()[L::LANES - 1]);
+        let da = (i - only(i0)).abs() + (j - only(j0)).abs();
+        let db = (i - only(il)).abs() + (j - only(jl)).abs();
+        if (da * db).all_in(c(0.0), c(0.0)) {
+            let (a, b) = (cell_gradients(i0, j0), cell_gradients(il, jl));
+            // (A function per corner, not a closure through `map`: see `corner`.)
+            let (g0, g10) = (pick(da, a[0], b[0]), pick(da, a[1], b[1]));
+            let (g01, g2) = (pick(da, a[2], b[2]), pick(da, a[3], b[3]));
+            let gx1 = i1.gt_select(c(0.5), g10.0, g01.0);
+            let gy1 = i1.gt_select(c(0.5), g10.1, g01.1);
+            let n0 = corner(c(0.5) - x0 * x0 - y0 * y0, g0.0, g0.1, x0, y0);
+            let n1 = corner(c(0.5) - x1 * x1 - y1 * y1, gx1, gy1, x1, y1);
+            let n2 = corner(c(0.5) - x2 * x2 - y2 * y2, g2.0, g2.1, x2, y2);
+            return c(40.0) * (n0 + n1 + n2);
+        }
     }
     for k in 0..L::LANES {
         let ii = ia.as_ref()[k] & 255;
@@ -223,6 +236,30 @@ pub fn simplex2_lanes<L: Lane>(x: L, y: L) -> L {
     c(40.0) * (n0 + n1 + n2)
 }
 
+/// The gradients of skewed cell `(i, j)`'s corners `(0, 0)`, `(1, 0)`, `(0, 1)`, `(1, 1)`
+/// (lattice indices wrapped as [`simplex2_lanes`] wraps them).
+#[inline(always)]
+fn cell_gradients(i: i32, j: i32) -> [(f32, f32); 4] {
+    let (ii, jj) = (i & 255, j & 255);
+    let g = |h: i32| GRAD2[(h & 7) as usize];
+    [
+        g(perm(ii + perm(jj))),
+        g(perm(ii + 1 + perm(jj))),
+        g(perm(ii + perm(jj + 1))),
+        g(perm(ii + 1 + perm(jj + 1))),
+    ]
+}
+
+/// Lane by lane gradient `a` where `da` is 0 (the first cell), `b` elsewhere.
+#[inline(always)]
+fn pick<L: Lane>(da: L, a: (f32, f32), b: (f32, f32)) -> (L, L) {
+    let c = L::splat;
+    (
+        da.gt_select(c(0.5), c(b.0), c(a.0)),
+        da.gt_select(c(0.5), c(b.1), c(a.1)),
+    )
+}
+
 /// The hashes of the eight corners of the cube at lattice cell `(i, j, k)`, corner
 /// `(di, dj, dk)` at `di | dj << 1 | dk << 2`: the hash [`simplex3_lanes`] takes for that
 /// corner of a lane in the cell.
@@ -235,6 +272,79 @@ fn cube_of((i, j, k): (i32, i32, i32)) -> [i32; 8] {
         *h = perm(ii + di + perm(jj + dj + perm(kk + dk)));
     }
     out
+}
+
+/// [`simplex3_lanes`]' four corner hashes per lane where the lanes lie in at most three
+/// cells, the first lane's, the last lane's and one more (a row's neighbouring vertices
+/// mostly do: the 3D chop noise's cells span about ten of them): each cube hashed once and
+/// each lane's corners picked in lanes from the table of them, by cell and offsets (`o`, the
+/// corners' 0/1 offsets). `None` for one lane, more cells or NaN lanes, which hash lane by
+/// lane.
+#[inline(always)]
+fn few_cubes<L: Lane>(
+    (i, j, k): (L, L, L),
+    (ia, ja, ka): (&L::IArray, &L::IArray, &L::IArray),
+    o: &[L; 6],
+) -> Option<[L::IArray; 4]> {
+    let c = L::splat;
+    let last = L::LANES - 1;
+    if last == 0 {
+        return None;
+    }
+    let cell = |l: usize| (ia.as_ref()[l], ja.as_ref()[l], ka.as_ref()[l]);
+    // 0 exactly in the lanes of cell `(a, b, d)`, a whole number elsewhere.
+    #[inline(always)]
+    fn off<L: Lane>((i, j, k): (L, L, L), (a, b, d): (i32, i32, i32)) -> L {
+        let c = L::splat;
+        (i - c(a as f32)).abs() + (j - c(b as f32)).abs() + (k - c(d as f32)).abs()
+    }
+    let (first, end) = (cell(0), cell(last));
+    let (da, db) = (off((i, j, k), first), off((i, j, k), end));
+    let both = da * db;
+    // The third cell: the first lane's in neither (a NaN lane's: it fails the test).
+    let rest = both.to_array();
+    let mid = match rest.as_ref().iter().position(|&v| v != 0.0) {
+        None => None,
+        Some(l) => {
+            let m = cell(l);
+            if !(both * off((i, j, k), m)).all_in(c(0.0), c(0.0)) {
+                return None;
+            }
+            Some(m)
+        }
+    };
+    // The cubes' hashes, as floats (whole numbers below 256, exact) for `lookup16`: a lane's
+    // entry is its cell's eight (first, last, third) plus `di | dj << 1 | dk << 2`.
+    let mut table = [0.0f32; 32];
+    let cubes = [Some(first), Some(end), mid];
+    for (eight, cube) in table.chunks_exact_mut(8).zip(cubes) {
+        if let Some(cube) = cube {
+            for (t, h) in eight.iter_mut().zip(cube_of(cube)) {
+                *t = h as f32;
+            }
+        }
+    }
+    let (lo, hi) = table.split_at(16);
+    let (lo, hi): (&[f32; 16], &[f32; 16]) = (lo.try_into().unwrap(), hi.try_into().unwrap());
+    // (A function, not a closure: see `corner`.)
+    #[inline(always)]
+    fn at<L: Lane>(lo: &[f32; 16], hi: Option<&[f32; 16]>, entry: L) -> L::IArray {
+        let idx = entry.to_i32_array();
+        let h = L::lookup16(lo, &idx);
+        let h = match hi {
+            Some(hi) => entry.ge_select(L::splat(16.0), L::lookup16(hi, &idx), h),
+            None => h,
+        };
+        h.to_i32_array()
+    }
+    let hi = mid.map(|_| hi);
+    let base = da.gt_select(c(0.5), db.gt_select(c(0.5), c(16.0), c(8.0)), c(0.0));
+    Some([
+        at(lo, hi, base),
+        at(lo, hi, base + o[0] + c(2.0) * o[1] + c(4.0) * o[2]),
+        at(lo, hi, base + o[3] + c(2.0) * o[4] + c(4.0) * o[5]),
+        at(lo, hi, base + c(7.0)),
+    ])
 }
 
 /// One corner's contribution to 2D simplex noise. A function, not a closure: closures called
@@ -283,49 +393,55 @@ pub fn simplex3_lanes<L: Lane>(x: L, y: L, z: L) -> L {
         (one - xy).max(yz),
         one - xz * yz,
     ];
-    // Not `o.map(..)`: the closure handed to it was compiled as a function of its own,
-    // without AVX2, so the conversion's intrinsics stayed calls (tests/simd.rs checks).
-    let off = [
-        o[0].to_i32_array(),
-        o[1].to_i32_array(),
-        o[2].to_i32_array(),
-        o[3].to_i32_array(),
-        o[4].to_i32_array(),
-        o[5].to_i32_array(),
-    ];
-    // Per lane, the four corners' hashes. With several lanes, the eight corners of a lane's
-    // cube are hashed once per run of lanes in that cell (neighbouring vertices mostly share
-    // one, or span two), and each lane picks its four; one lane hashes its four directly
-    // (a cube would cost it eight).
-    let mut cell = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
-    let mut cube = if L::LANES > 1 { cube_of(cell) } else { [0; 8] };
-    let mut hash = [L::IArray::default(); 4];
-    for l in 0..L::LANES {
-        let [i1, j1, k1, i2, j2, k2] = off.map(|v| v.as_ref()[l]);
-        let h = if L::LANES > 1 {
-            let here = (ia.as_ref()[l], ja.as_ref()[l], ka.as_ref()[l]);
-            if here != cell {
-                cell = here;
-                cube = cube_of(cell);
+    // Per lane, the four corners' hashes.
+    let hash = match few_cubes::<L>((i, j, k), (&ia, &ja, &ka), &o) {
+        Some(hash) => hash,
+        None => {
+            // Not `o.map(..)`: the closure handed to it was compiled as a function of its own,
+            // without AVX2, so the conversion's intrinsics stayed calls (tests/simd.rs checks).
+            let off = [
+                o[0].to_i32_array(),
+                o[1].to_i32_array(),
+                o[2].to_i32_array(),
+                o[3].to_i32_array(),
+                o[4].to_i32_array(),
+                o[5].to_i32_array(),
+            ];
+            // Otherwise lane by lane. With several lanes, the eight corners of a lane's cube
+            // are hashed once per run of lanes in that cell, and each lane picks its four; one
+            // lane hashes its four directly (a cube would cost it eight).
+            let mut cell = (ia.as_ref()[0], ja.as_ref()[0], ka.as_ref()[0]);
+            let mut cube = if L::LANES > 1 { cube_of(cell) } else { [0; 8] };
+            let mut hash = [L::IArray::default(); 4];
+            for l in 0..L::LANES {
+                let [i1, j1, k1, i2, j2, k2] = off.map(|v| v.as_ref()[l]);
+                let h = if L::LANES > 1 {
+                    let here = (ia.as_ref()[l], ja.as_ref()[l], ka.as_ref()[l]);
+                    if here != cell {
+                        cell = here;
+                        cube = cube_of(cell);
+                    }
+                    // The offsets are 0 or 1 (selects of 1.0 and 0.0, even for NaN lanes).
+                    let at = |i: i32, j: i32, k: i32| cube[((i | j << 1 | k << 2) & 7) as usize];
+                    [at(0, 0, 0), at(i1, j1, k1), at(i2, j2, k2), at(1, 1, 1)]
+                } else {
+                    let ii = ia.as_ref()[l] & 255;
+                    let jj = ja.as_ref()[l] & 255;
+                    let kk = ka.as_ref()[l] & 255;
+                    [
+                        perm(ii + perm(jj + perm(kk))),
+                        perm(ii + i1 + perm(jj + j1 + perm(kk + k1))),
+                        perm(ii + i2 + perm(jj + j2 + perm(kk + k2))),
+                        perm(ii + 1 + perm(jj + 1 + perm(kk + 1))),
+                    ]
+                };
+                for (hc, v) in hash.iter_mut().zip(h) {
+                    hc.as_mut()[l] = v;
+                }
             }
-            // The offsets are 0 or 1 (selects of 1.0 and 0.0, even for NaN lanes).
-            let at = |i: i32, j: i32, k: i32| cube[((i | j << 1 | k << 2) & 7) as usize];
-            [at(0, 0, 0), at(i1, j1, k1), at(i2, j2, k2), at(1, 1, 1)]
-        } else {
-            let ii = ia.as_ref()[l] & 255;
-            let jj = ja.as_ref()[l] & 255;
-            let kk = ka.as_ref()[l] & 255;
-            [
-                perm(ii + perm(jj + perm(kk))),
-                perm(ii + i1 + perm(jj + j1 + perm(kk + k1))),
-                perm(ii + i2 + perm(jj + j2 + perm(kk + k2))),
-                perm(ii + 1 + perm(jj + 1 + perm(kk + 1))),
-            ]
-        };
-        for (hc, v) in hash.iter_mut().zip(h) {
-            hc.as_mut()[l] = v;
+            hash
         }
-    }
+    };
     // A corner's gradients from its hashes, component by component (`GRAD3[h & 15]`). (A
     // function, not a closure handed to `map`: see above.)
     #[inline(always)]
@@ -403,6 +519,82 @@ mod tests {
                 let g = GRAD3[h as usize];
                 let v = g.0 * x + g.1 * y + g.2 * z;
                 assert_eq!(v, grad3(h, x, y, z), "h = {h}");
+            }
+        }
+    }
+
+    /// Both noises over eight lanes `xs` (and `ys`, `z`), in the baseline build and, where
+    /// the CPU has it, the AVX2 build.
+    fn in_lanes(xs: [f32; 8], ys: [f32; 8], z: f32) -> [([f32; 8], [f32; 8]); 2] {
+        use crate::lane::F8;
+        let base = (
+            simplex2_lanes(F8::new(xs), F8::new(ys)).to_array(),
+            simplex3_lanes(F8::new(xs), F8::new(ys), F8::splat(z)).to_array(),
+        );
+        #[cfg(target_arch = "x86_64")]
+        if crate::lane::has_avx2() {
+            #[target_feature(enable = "avx2")]
+            fn avx2(xs: [f32; 8], ys: [f32; 8], z: f32) -> ([f32; 8], [f32; 8]) {
+                use crate::lane::F8Avx;
+                let (x, y) = (F8Avx::from_array(xs), F8Avx::from_array(ys));
+                (
+                    simplex2_lanes(x, y).to_array(),
+                    simplex3_lanes(x, y, F8Avx::splat(z)).to_array(),
+                )
+            }
+            // SAFETY: the CPU supports AVX2 (checked above).
+            return [base, unsafe { avx2(xs, ys, z) }];
+        }
+        [base, base]
+    }
+
+    #[test]
+    fn rows_of_lanes_in_one_to_four_cells_equal_one_lane() {
+        // Eight neighbouring vertices of a grid row (0.977 apart, as in the N = 2048 ocean)
+        // at the noise sites' scales: the lanes share one skewed cell, span two or three
+        // (the shared-cell paths), or four and more (lane by lane). Each case must occur.
+        let mut cells3 = [0; 9];
+        for scale in [0.005f32, 0.01, 0.05, 0.1, 0.3] {
+            for i in 0..400 {
+                let x0 = -1000.0 + i as f32 * 4.93;
+                let xs: [f32; 8] = std::array::from_fn(|k| (x0 + k as f32 * 0.977) * scale);
+                let ys = [(-700.0 + i as f32 * 3.1) * scale; 8];
+                let z = 0.37 * i as f32;
+                for (n2, n3) in in_lanes(xs, ys, z) {
+                    for k in 0..8 {
+                        assert_eq!(n2[k].to_bits(), simplex2(xs[k], ys[k]).to_bits());
+                        assert_eq!(n3[k].to_bits(), simplex3(xs[k], ys[k], z).to_bits());
+                    }
+                }
+                let cell = |k: usize| {
+                    let s = (xs[k] + ys[k] + z) * 0.333_333_34;
+                    [xs[k] + s, ys[k] + s, z + s].map(|v| v.floor() as i32)
+                };
+                let mut seen: Vec<[i32; 3]> = (0..8).map(cell).collect();
+                seen.dedup();
+                cells3[seen.len()] += 1;
+            }
+        }
+        assert!(
+            cells3[1..5].iter().all(|&n| n > 0),
+            "cells per group {cells3:?}"
+        );
+        assert!(
+            cells3[5..].iter().sum::<i32>() > 0,
+            "cells per group {cells3:?}"
+        );
+        // NaN and infinite lanes among finite ones take the lane-by-lane path.
+        let mut xs: [f32; 8] = std::array::from_fn(|k| 3.0 + k as f32 * 0.01);
+        for bad in [f32::NAN, f32::INFINITY, -3.0e9] {
+            for at in [0, 3, 7] {
+                xs[at] = bad;
+                for (n2, n3) in in_lanes(xs, [0.5; 8], 0.25) {
+                    for k in 0..8 {
+                        assert_eq!(n2[k].to_bits(), simplex2(xs[k], 0.5).to_bits());
+                        assert_eq!(n3[k].to_bits(), simplex3(xs[k], 0.5, 0.25).to_bits());
+                    }
+                }
+                xs[at] = 3.0 + at as f32 * 0.01;
             }
         }
     }
