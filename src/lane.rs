@@ -390,6 +390,24 @@ pub fn gather<L: Lane>(f: impl Fn(usize) -> f32) -> L {
     L::from_array(a)
 }
 
+/// Lanes from `v[at..at + LANES]`, the last value of `v` repeated in lanes past its end (a
+/// row's last group): one vector load for whole groups, where building the lanes one by one
+/// cost a clamp, a load and a store per lane. `v` must not be empty.
+#[inline(always)]
+pub fn load_clamped<L: Lane>(v: &[f32], at: usize) -> L {
+    let mut a = L::Array::default();
+    match v.get(at..at + L::LANES) {
+        Some(whole) => a.as_mut().copy_from_slice(whole),
+        None => {
+            let last = v.len() - 1;
+            for (k, d) in a.as_mut().iter_mut().enumerate() {
+                *d = v[(at + k).min(last)];
+            }
+        }
+    }
+    L::from_array(a)
+}
+
 /// A 2-vector of lanes.
 #[derive(Clone, Copy, Debug)]
 pub struct V2<L> {
@@ -666,6 +684,19 @@ mod tests {
         }
         eprintln!("worst error / bound: {worst:.3}");
         assert_eq!(pow(f32::NAN, 2.0), 0.0);
+    }
+
+    #[test]
+    fn clamped_loads_repeat_the_last_value_past_the_end() {
+        let v: Vec<f32> = (0..13).map(|k| k as f32 * 1.5).collect();
+        for len in 1..=v.len() {
+            for at in (0..len).step_by(3) {
+                let got = load_clamped::<F8>(&v[..len], at).to_array();
+                let want: [f32; 8] = std::array::from_fn(|k| v[(at + k).min(len - 1)]);
+                assert_eq!(got, want, "{len} values from {at}");
+                assert_eq!(load_clamped::<f32>(&v[..len], at), v[at]);
+            }
+        }
     }
 
     #[test]

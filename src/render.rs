@@ -2,7 +2,7 @@
 //! This is the only module that knows both the scene's contents and the pipeline.
 
 use crate::geometry::{lightning, lod_rows, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
-use crate::lane::{gather, Lane};
+use crate::lane::{load_clamped, Lane};
 use crate::output::{heatmap, wireframe, HeatKind, WireLayer};
 use crate::pipeline::vertex::{Derived, RowOut, Viewport};
 use crate::pipeline::VertexBuffer;
@@ -588,12 +588,11 @@ fn vertex_row_lanes<L: Lane>(
     };
     let stride = OceanVaryings::STORED;
     let n = out.pos.len();
-    let last = n.saturating_sub(1);
+    let coords = grid.row_coords(*span);
     for k0 in (0..n).step_by(L::LANES) {
         let count = L::LANES.min(n - k0);
-        let k = |j: usize| (k0 + j).min(last);
-        let xs = gather::<L>(|j| grid.coord(span.lo + k(j) as u32));
-        let ys = gather::<L>(|j| heights[k(j)]);
+        let xs = load_clamped::<L>(&coords[..n], k0);
+        let ys = load_clamped::<L>(&heights[..n], k0);
         let (c, v) = ocean_vertex_lanes(u, rows, xs, ys, grid.row_coord(z));
         let (c, code) = match out.viewport {
             Some(vp) => {

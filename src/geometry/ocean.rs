@@ -11,7 +11,7 @@
 //! dropped vertex maps to. The vertex stage leaves the sentinel NaN, so setup drops any
 //! triangle that touches a dropped vertex.
 
-use crate::lane::{sin_cos_poly, Lane, V2};
+use crate::lane::{load_clamped, sin_cos_poly, Lane, V2};
 use crate::noise::{of_noise1, of_noise2_lanes, of_noise3_lanes};
 use crate::pipeline::vertex::split_by_lens;
 use crate::scene::Scene;
@@ -154,6 +154,11 @@ impl OceanGrid {
     #[inline]
     pub fn coord(&self, i: u32) -> f32 {
         self.coords[i as usize]
+    }
+
+    /// The rest coordinates of the columns of a row's span.
+    pub fn row_coords(&self, span: RowSpan) -> &[f32] {
+        &self.coords[span.lo as usize..span.hi as usize]
     }
 
     /// Buffer index of vertex `(x, z)` (column `x` of kept row `z`): its place in its row's
@@ -334,15 +339,12 @@ fn stage1_row_lanes<L: Lane>(
     row: &mut [f32],
 ) {
     let pz = L::splat(z);
-    let last = span.hi as usize - 1;
+    let xs = &coords[span.lo as usize..span.hi as usize];
     for k0 in (0..row.len()).step_by(L::LANES) {
         let count = L::LANES.min(row.len() - k0);
-        let x0 = span.lo as usize + k0;
-        let mut px = L::Array::default();
-        for (k, v) in px.as_mut().iter_mut().enumerate() {
-            *v = coords[(x0 + k).min(last)];
-        }
-        let h = stage1.height_lanes(L::from_array(px), pz).to_array();
+        let h = stage1
+            .height_lanes(load_clamped::<L>(xs, k0), pz)
+            .to_array();
         row[k0..k0 + count].copy_from_slice(&h.as_ref()[..count]);
     }
 }
