@@ -825,7 +825,9 @@ pub(super) fn for_each_pixel(
     let edges = s.edges_from(s.min_x, ya);
     let last = (s.max_x - s.min_x) as i64;
     let mut row = edges.map(|e| e.origin);
-    for py in ya..=yb {
+    // Half-open ranges (the bounds are pixel coordinates, far from overflow): an inclusive
+    // range's iterator costs a test of its own per step in these loops.
+    for py in ya..yb + 1 {
         let (lo, hi) = row_run(row, &edges, reach, last);
         let mut px = lo;
         while px <= hi {
@@ -834,7 +836,7 @@ pub(super) fn for_each_pixel(
             let end = hi.min((((x >> TILE_BITS) + 1) << TILE_BITS) as i64 - 1 - s.min_x as i64);
             if !hidden(x, py) {
                 let mut e = [0, 1, 2].map(|k| row[k] + px * edges[k].step_x);
-                for qx in px..=end {
+                for qx in px..end + 1 {
                     f(s.min_x + qx as i32, py, e);
                     step(&mut e, &edges, |e| e.step_x);
                 }
@@ -1046,7 +1048,7 @@ fn for_each_pixel_narrow<V: EdgeLanes>(
     let tiles = tile_lanes(s.min_x, live);
     let mut row = edges.map(|e| e.origin);
     let mut open = live;
-    for py in s.min_y..=s.max_y {
+    for py in s.min_y..s.max_y + 1 {
         if py == s.min_y || py & ((1 << TILE_BITS) - 1) == 0 {
             open = open_lanes(tiles, live, py, &hidden);
         }
@@ -1243,7 +1245,7 @@ fn for_each_pixel_samples_narrow<const N: usize, V: EdgeLanes>(
     let d = &deltas.delta;
     let mut row = edges.map(|e| e.origin);
     let mut open = live;
-    for py in s.min_y..=s.max_y {
+    for py in s.min_y..s.max_y + 1 {
         if py == s.min_y || py & ((1 << TILE_BITS) - 1) == 0 {
             open = open_lanes(tiles, live, py, &hidden);
         }
