@@ -5,7 +5,7 @@
 //! with `R = reflect(-L, N)`. With [`LightSpace::World`] the light position is used
 //! untransformed against view-space fragments, the shipped code's bug.
 
-use super::{gather, view_position_rows, TermsOff};
+use super::{lane_columns, view_position_rows, TermsOff};
 use crate::lane::{pow, Lane, V3};
 use crate::pipeline::vertex::Derived;
 use crate::pipeline::{Fragment, FragmentShader};
@@ -180,12 +180,9 @@ pub fn cloud_fragment(u: &CloudFragmentUniforms, v: &CloudVaryings) -> Vec3 {
 #[inline(always)]
 fn cloud_many_lanes<L: Lane>(u: &CloudFragmentUniforms, frags: &[Fragment], out: &mut [Vec3]) {
     for (fs, os) in frags.chunks(L::LANES).zip(out.chunks_mut(L::LANES)) {
-        let var = |i: usize| gather::<L>(|k| fs.get(k).unwrap_or(&fs[0]).var[i]);
-        let rgb = cloud_fragment_lanes(
-            u,
-            V3::new(var(3), var(4), var(5)),
-            V3::new(var(0), var(1), var(2)),
-        );
+        let [n0, n1, n2, p0, p1, p2] =
+            lane_columns::<L, { CloudVaryings::COUNT }>(fs, |f| f.var).map(L::from_array);
+        let rgb = cloud_fragment_lanes(u, V3::new(p0, p1, p2), V3::new(n0, n1, n2));
         for (k, o) in os.iter_mut().enumerate() {
             *o = rgb.lane(k);
         }

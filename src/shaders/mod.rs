@@ -10,6 +10,7 @@ pub mod ocean_vertex;
 
 pub(crate) use crate::lane::gather;
 use crate::lane::Lane;
+use crate::pipeline::Fragment;
 use glam::{DMat3, DVec3, DVec4, Mat4, Vec3};
 
 /// Terms of a shader switched off, one bit each (the shader's `TERMS` list names them). The
@@ -24,6 +25,26 @@ impl TermsOff {
     pub fn on(self, bit: u32) -> bool {
         self.0 & bit == 0
     }
+}
+
+/// Values `0..N` of one slice per fragment (`pick`: its varyings, or their derivatives) as
+/// lane arrays, a group of up to `L::LANES` fragments padded with its first: a length check
+/// per fragment, where gathering value by value cost a check per value.
+#[inline(always)]
+pub(crate) fn lane_columns<'a, L: Lane, const N: usize>(
+    fs: &[Fragment<'a>],
+    pick: impl Fn(&Fragment<'a>) -> &'a [f32],
+) -> [L::Array; N] {
+    let mut cols = [L::Array::default(); N];
+    for k in 0..L::LANES {
+        let v: &[f32; N] = pick(fs.get(k).unwrap_or(&fs[0]))[..N]
+            .try_into()
+            .expect("N values");
+        for (c, &x) in cols.iter_mut().zip(v) {
+            c.as_mut()[k] = x;
+        }
+    }
+    cols
 }
 
 /// GLSL `mix` for scalars (in any lanes).

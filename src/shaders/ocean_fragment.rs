@@ -5,7 +5,7 @@
 //! [`ocean_terms`] computes each term on its own, so tests and the profiler can look at
 //! them one by one; [`ocean_fragment`] combines them exactly as the GLSL does.
 
-use super::{clamp, gather, mix, smoothstep, TermsOff};
+use super::{clamp, lane_columns, mix, smoothstep, TermsOff};
 use crate::lane::{pow, Lane, V2, V3};
 use crate::noise::{fbm_run, HashMode, FRAGMENT_HASH};
 use crate::pipeline::{Fragment, FragmentShader};
@@ -460,14 +460,16 @@ pub fn ocean_fragment(u: &OceanFragmentUniforms, v: &OceanVaryings, dh: Vec2) ->
 #[inline(always)]
 fn ocean_fragment_lanes<L: Lane>(u: &OceanFragmentUniforms, frags: &[Fragment], out: &mut [Vec3]) {
     for (fs, os) in frags.chunks(L::LANES).zip(out.chunks_mut(L::LANES)) {
-        let get = |k: usize| fs.get(k).unwrap_or(&fs[0]);
-        let var = |i: usize| gather::<L>(|k| get(k).var[i]);
+        let [n0, n1, n2, p0, p1, p2, h] =
+            lane_columns::<L, { OceanVaryings::COUNT }>(fs, |f| f.var).map(L::from_array);
         let v = VaryingLanes {
-            view_normal: V3::new(var(0), var(1), var(2)),
-            view_pos: V3::new(var(3), var(4), var(5)),
-            wave_height: var(6),
+            view_normal: V3::new(n0, n1, n2),
+            view_pos: V3::new(p0, p1, p2),
+            wave_height: h,
         };
-        let dh = V2::new(gather(|k| get(k).ddx[6]), gather(|k| get(k).ddy[6]));
+        let [dx] = lane_columns::<L, 1>(fs, |f| &f.ddx[6..]);
+        let [dy] = lane_columns::<L, 1>(fs, |f| &f.ddy[6..]);
+        let dh = V2::new(L::from_array(dx), L::from_array(dy));
         let rgb = combine_lanes(u, &ocean_terms_lanes(u, &v, dh));
         for (k, o) in os.iter_mut().enumerate() {
             *o = rgb.lane(k);
