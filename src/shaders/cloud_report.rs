@@ -19,7 +19,7 @@
 
 use super::cloud::CloudVaryings;
 use super::lightning::Flash;
-use super::{gather, smoothstep, TermsOff};
+use super::{gather, lane_columns, smoothstep, TermsOff};
 use crate::lane::{Lane, V3};
 use crate::noise::of_noise3_lanes;
 use crate::pipeline::draw::BATCH;
@@ -303,17 +303,16 @@ fn report_many_lanes<L: Lane>(
         // Lane k's fragment (the group's first where there is none).
         let k0 = g * L::LANES;
         let pick = |k: usize| if k < fs.len() { k } else { 0 };
-        let at = |k: usize| &fs[pick(k)];
-        let var = |i: usize| gather::<L>(|k| at(k).var[i]);
-        let ddx = |i: usize| gather::<L>(|k| at(k).ddx[i]);
-        let ddy = |i: usize| gather::<L>(|k| at(k).ddy[i]);
+        let [n0, n1, n2, p0, p1, p2] = lane_columns::<L, 6>(fs, |f| f.var).map(L::from_array);
+        let [dx0, dx1, dx2] = lane_columns::<L, 3>(fs, |f| &f.ddx[3..]).map(L::from_array);
+        let [dy0, dy1, dy2] = lane_columns::<L, 3>(fs, |f| &f.ddy[3..]).map(L::from_array);
         let tb = gather::<L>(|k| turb[k0 + pick(k)]);
         let t = terms_lanes(
             u,
-            V3::new(var(3), var(4), var(5)),
-            V3::new(var(0), var(1), var(2)),
-            V3::new(ddx(3), ddx(4), ddx(5)),
-            V3::new(ddy(3), ddy(4), ddy(5)),
+            V3::new(p0, p1, p2),
+            V3::new(n0, n1, n2),
+            V3::new(dx0, dx1, dx2),
+            V3::new(dy0, dy1, dy2),
             tb,
         );
         let glow = if u.flash.is_some() {
