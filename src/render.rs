@@ -597,7 +597,9 @@ fn vertex_row_lanes<L: Lane>(
         let (c, code) = match out.viewport {
             Some(vp) => {
                 let (p, code) = vp.project_lanes(c);
-                (p, Some(code.to_array()))
+                // Whole numbers 0..=128, converted in lanes: a float-to-u8 cast per lane
+                // saturates and tests for NaN.
+                (p, Some(code.to_i32_array()))
             }
             None => (c, None),
         };
