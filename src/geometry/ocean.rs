@@ -128,7 +128,7 @@ impl OceanGrid {
         );
         match &self.stage1 {
             Some(stage1) if !span.is_empty() => {
-                stage1_row(stage1, &self.coords, span, self.row_coord(z), out)
+                stage1_row(stage1, self.row_coords(span), self.row_coord(z), out)
             }
             _ => out.fill(0.0),
         }
@@ -323,23 +323,16 @@ impl OceanGrid {
 }
 
 crate::lane::simd_kernel! {
-    /// Stage-1 heights of one stored row (`coords`: rest coordinate per column; `z`: the
-    /// row's).
-    fn stage1_row(stage1: &Stage1, coords: &[f32], span: RowSpan, z: f32, row: &mut [f32])
+    /// Stage-1 heights of one stored row (`xs`: the rest coordinates of its span's columns;
+    /// `z`: the row's).
+    fn stage1_row(stage1: &Stage1, xs: &[f32], z: f32, row: &mut [f32])
         => stage1_row_lanes
 }
 
 /// Eight columns at a time; the last group repeats its final column.
 #[inline(always)]
-fn stage1_row_lanes<L: Lane>(
-    stage1: &Stage1,
-    coords: &[f32],
-    span: RowSpan,
-    z: f32,
-    row: &mut [f32],
-) {
+fn stage1_row_lanes<L: Lane>(stage1: &Stage1, xs: &[f32], z: f32, row: &mut [f32]) {
     let pz = L::splat(z);
-    let xs = &coords[span.lo as usize..span.hi as usize];
     for k0 in (0..row.len()).step_by(L::LANES) {
         let count = L::LANES.min(row.len() - k0);
         let h = stage1
