@@ -139,9 +139,16 @@ pub struct Viewport {
 
 impl Viewport {
     /// Outcodes of `pos` into `code`, and window positions in place for the vertices that
-    /// have them.
+    /// have them: [`Viewport::project_lanes`] on whole groups of lanes (one by one, it
+    /// compiled to a compare and branch per plane and vertex), the rest one at a time.
     #[inline]
     pub fn project(self, pos: &mut [Vec4], code: &mut [u8]) {
+        project_in_lanes(self, pos, code)
+    }
+
+    /// [`Viewport::project`] one vertex at a time.
+    #[inline]
+    pub fn project_each(self, pos: &mut [Vec4], code: &mut [u8]) {
         for (p, c) in pos.iter_mut().zip(code) {
             *c = super::clip::outcode(*p);
             if *c & super::clip::WINDOW != 0 {
@@ -168,6 +175,53 @@ impl Viewport {
         let pos = std::array::from_fn(|k| is_window.gt_select(L::splat(0.0), win[k], clip[k]));
         (pos, code)
     }
+}
+
+crate::lane::simd_kernel_avx512! {
+    /// [`Viewport::project`]'s body.
+    fn project_in_lanes(vp: Viewport, pos: &mut [Vec4], code: &mut [u8]) => project_kernel
+}
+
+#[inline(always)]
+fn project_kernel<L: Lane>(vp: Viewport, pos: &mut [Vec4], code: &mut [u8]) {
+    let n = pos.len().min(code.len());
+    let whole = n - n % L::LANES;
+    let (pos, rest) = pos[..n].split_at_mut(whole);
+    let (code, code_rest) = code[..n].split_at_mut(whole);
+    // Component `c` of each position of a group, as lanes. (A function, not a closure: a
+    // closure LLVM keeps out of line is built without the kernel's AVX2.)
+    #[inline(always)]
+    fn column<L: Lane>(ps: &[Vec4], c: usize) -> L {
+        let mut a = L::Array::default();
+        for (d, p) in a.as_mut().iter_mut().zip(ps) {
+            *d = p[c];
+        }
+        L::from_array(a)
+    }
+    for (ps, cs) in pos
+        .chunks_exact_mut(L::LANES)
+        .zip(code.chunks_exact_mut(L::LANES))
+    {
+        let clip = [
+            column::<L>(ps, 0),
+            column::<L>(ps, 1),
+            column::<L>(ps, 2),
+            column::<L>(ps, 3),
+        ];
+        let (p, k) = vp.project_lanes(clip);
+        let (p, k) = ([p[0], p[1], p[2], p[3]].map(L::to_array), k.to_i32_array());
+        for (j, (d, c)) in ps.iter_mut().zip(cs.iter_mut()).enumerate() {
+            *d = Vec4::new(
+                p[0].as_ref()[j],
+                p[1].as_ref()[j],
+                p[2].as_ref()[j],
+                p[3].as_ref()[j],
+            );
+            // A whole number 0..=128 (see `project_lanes`).
+            *c = k.as_ref()[j] as u8;
+        }
+    }
+    vp.project_each(rest, code_rest);
 }
 
 /// The viewport transform, in place and in parallel: outcodes, and window positions for the
@@ -469,7 +523,7 @@ mod tests {
             let (pos, code) = (pos.map(F8::to_array), code.to_array());
             let mut want = group.to_vec();
             let mut want_code = [0u8; 8];
-            vp.project(&mut want, &mut want_code);
+            vp.project_each(&mut want, &mut want_code);
             for j in 0..8 {
                 assert_eq!(code[j] as u8, want_code[j], "code of {:?}", group[j]);
                 assert_eq!(code[j], want_code[j] as f32, "code of {:?}", group[j]);
@@ -484,6 +538,22 @@ mod tests {
             }
         }
         assert!(seen_window > 5_000, "{seen_window} in window form");
+        // `project` (this CPU's widest lanes, whole groups then the rest one by one) over
+        // runs of every length up to three groups of sixteen and more, from every offset.
+        for len in (0..50).chain([997]) {
+            for start in [0, 3, 13] {
+                let src = &points[start..start + len];
+                let (mut got, mut want) = (src.to_vec(), src.to_vec());
+                let (mut got_code, mut want_code) = (vec![7u8; len], vec![9u8; len]);
+                vp.project(&mut got, &mut got_code);
+                vp.project_each(&mut want, &mut want_code);
+                assert_eq!(got_code, want_code, "codes, {len} from {start}");
+                let bits = |v: &[Vec4]| -> Vec<[u32; 4]> {
+                    v.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
+                };
+                assert_eq!(bits(&got), bits(&want), "positions, {len} from {start}");
+            }
+        }
     }
 
     #[test]
