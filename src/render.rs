@@ -4,7 +4,7 @@
 use crate::geometry::{lightning, lod_rows, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
 use crate::lane::{load_clamped, Lane};
 use crate::output::{heatmap, wireframe, HeatKind, WireLayer};
-use crate::pipeline::vertex::{Derived, RowOut, Viewport};
+use crate::pipeline::vertex::{store_codes, Derived, RowOut, Viewport};
 use crate::pipeline::VertexBuffer;
 use crate::pipeline::{self, timed, Counters, Draw, Probe, StageTimes};
 use crate::scene::{CloudModel, Scene};
@@ -606,6 +606,8 @@ fn vertex_row_lanes<L: Lane>(
         let (c, v) = (c.map(L::to_array), v.map(L::to_array));
         // The group's slices taken once: indexing each store into the whole buffers cost a
         // bounds test per value.
+        // Positions and varyings in one loop (`vertex::store_positions` and a loop of its
+        // own for the varyings took 8 M more instructions a frame).
         let pos = &mut out.pos[k0..k0 + count];
         let var = &mut out.var[k0 * stride..(k0 + count) * stride];
         for (j, (p, vars)) in pos.iter_mut().zip(var.chunks_exact_mut(stride)).enumerate() {
@@ -621,9 +623,7 @@ fn vertex_row_lanes<L: Lane>(
             }
         }
         if let Some(code) = &code {
-            for (d, &s) in out.code[k0..k0 + count].iter_mut().zip(code.as_ref()) {
-                *d = s as u8;
-            }
+            store_codes::<L>(code, &mut out.code[k0..k0 + count]);
         }
     }
 }

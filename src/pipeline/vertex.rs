@@ -209,19 +209,32 @@ fn project_kernel<L: Lane>(vp: Viewport, pos: &mut [Vec4], code: &mut [u8]) {
             column::<L>(ps, 3),
         ];
         let (p, k) = vp.project_lanes(clip);
-        let (p, k) = ([p[0], p[1], p[2], p[3]].map(L::to_array), k.to_i32_array());
-        for (j, (d, c)) in ps.iter_mut().zip(cs.iter_mut()).enumerate() {
-            *d = Vec4::new(
-                p[0].as_ref()[j],
-                p[1].as_ref()[j],
-                p[2].as_ref()[j],
-                p[3].as_ref()[j],
-            );
-            // A whole number 0..=128 (see `project_lanes`).
-            *c = k.as_ref()[j] as u8;
-        }
+        store_positions::<L>(&p.map(L::to_array), ps);
+        store_codes::<L>(&k.to_i32_array(), cs);
     }
     vp.project_each(rest, code_rest);
+}
+
+/// The first `out.len()` lanes of positions `p` (x, y, z, w lanes) into `out`.
+#[inline(always)]
+pub(crate) fn store_positions<L: Lane>(p: &[L::Array; 4], out: &mut [Vec4]) {
+    for (j, d) in out.iter_mut().enumerate() {
+        *d = Vec4::new(
+            p[0].as_ref()[j],
+            p[1].as_ref()[j],
+            p[2].as_ref()[j],
+            p[3].as_ref()[j],
+        );
+    }
+}
+
+/// The first `out.len()` lanes of outcodes `code` ([`Viewport::project_lanes`]' whole
+/// numbers 0..=128, converted in lanes) into `out` as bytes.
+#[inline(always)]
+pub(crate) fn store_codes<L: Lane>(code: &L::IArray, out: &mut [u8]) {
+    for (d, &s) in out.iter_mut().zip(code.as_ref()) {
+        *d = s as u8;
+    }
 }
 
 /// The viewport transform, in place and in parallel: outcodes, and window positions for the
@@ -539,7 +552,7 @@ mod tests {
         }
         assert!(seen_window > 5_000, "{seen_window} in window form");
         // `project` (this CPU's widest lanes, whole groups then the rest one by one) over
-        // runs of every length up to three groups of sixteen and more, from every offset.
+        // runs of every length up to three groups of sixteen and more, from three offsets.
         for len in (0..50).chain([997]) {
             for start in [0, 3, 13] {
                 let src = &points[start..start + len];
