@@ -303,7 +303,8 @@ fn report_many_lanes<L: Lane>(
         // Lane k's fragment (the group's first where there is none).
         let k0 = g * L::LANES;
         let pick = |k: usize| if k < fs.len() { k } else { 0 };
-        let [n0, n1, n2, p0, p1, p2] = lane_columns::<L, 6>(fs, |f| f.var).map(L::from_array);
+        let [n0, n1, n2, p0, p1, p2] =
+            lane_columns::<L, { CloudVaryings::COUNT }>(fs, |f| f.var).map(L::from_array);
         let [dx0, dx1, dx2] = lane_columns::<L, 3>(fs, |f| &f.ddx[3..]).map(L::from_array);
         let [dy0, dy1, dy2] = lane_columns::<L, 3>(fs, |f| &f.ddy[3..]).map(L::from_array);
         let tb = gather::<L>(|k| turb[k0 + pick(k)]);
