@@ -604,10 +604,10 @@ fn vertex_row_lanes<L: Lane>(
             None => (c, None),
         };
         let (c, v) = (c.map(L::to_array), v.map(L::to_array));
-        // The group's slices taken once: indexing each store into the whole buffers cost a
-        // bounds test per value.
-        // Positions and varyings in one loop (`vertex::store_positions` and a loop of its
-        // own for the varyings took 8 M more instructions a frame).
+        // Positions and varyings in one loop over the group's slices, taken once: indexing
+        // each store into the whole buffers cost a bounds test per value, and
+        // `vertex::store_positions` plus a loop of its own for the varyings took 8 M more
+        // instructions a frame.
         let pos = &mut out.pos[k0..k0 + count];
         let var = &mut out.var[k0 * stride..(k0 + count) * stride];
         for (j, (p, vars)) in pos.iter_mut().zip(var.chunks_exact_mut(stride)).enumerate() {

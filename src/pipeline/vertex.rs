@@ -9,7 +9,7 @@
 //! triangle that uses it.
 
 use super::probe::{Probe, Span};
-use crate::lane::Lane;
+use crate::lane::{gather, Lane};
 use glam::{Mat4, Vec4};
 use rayon::prelude::*;
 
@@ -188,26 +188,12 @@ fn project_kernel<L: Lane>(vp: Viewport, pos: &mut [Vec4], code: &mut [u8]) {
     let whole = n - n % L::LANES;
     let (pos, rest) = pos[..n].split_at_mut(whole);
     let (code, code_rest) = code[..n].split_at_mut(whole);
-    // Component `c` of each position of a group, as lanes. (A function, not a closure: a
-    // closure LLVM keeps out of line is built without the kernel's AVX2.)
-    #[inline(always)]
-    fn column<L: Lane>(ps: &[Vec4], c: usize) -> L {
-        let mut a = L::Array::default();
-        for (d, p) in a.as_mut().iter_mut().zip(ps) {
-            *d = p[c];
-        }
-        L::from_array(a)
-    }
     for (ps, cs) in pos
         .chunks_exact_mut(L::LANES)
         .zip(code.chunks_exact_mut(L::LANES))
     {
-        let clip = [
-            column::<L>(ps, 0),
-            column::<L>(ps, 1),
-            column::<L>(ps, 2),
-            column::<L>(ps, 3),
-        ];
+        // Component `c` of each position of the group, as lanes.
+        let clip: [L; 4] = std::array::from_fn(|c| gather::<L>(|j| ps[j][c]));
         let (p, k) = vp.project_lanes(clip);
         store_positions::<L>(&p.map(L::to_array), ps);
         store_codes::<L>(&k.to_i32_array(), cs);
