@@ -8,10 +8,12 @@
 //! compiled for AVX2 where the CPU has it, and the baseline build elsewhere. `F8Avx`
 //! performs exactly the operations `F8` performs, so both give bit-identical results.
 //!
-//! Kernels over long runs (the ocean's vertex rows) also run as `F16Avx512` (sixteen lanes
-//! in one AVX-512 register, `lane/avx512.rs`) through `simd_kernel_avx512!`, bit-identical
-//! again: a vertex stage 7 % faster on this project's machine (stage 1 was slower in 16
-//! lanes, its noise falling to per-lane lookups more often, and stays with AVX2).
+//! Kernels over long runs (the ocean's vertex rows and their stage-1 heights) also run as
+//! `F16Avx512` (sixteen lanes in one AVX-512 register, `lane/avx512.rs`) through
+//! `simd_kernel_avx512!`, bit-identical again. Measured: the vertex stage 7 % faster on an
+//! AVX-512 machine with stage 2 alone in sixteen lanes (stage 1 was slower there, its noise
+//! falling to per-lane lookups more often); on the Zen 5 machine of 2026-12-25 stage 1 in
+//! sixteen lanes too took vertex:ocean 0.957x as long on one thread (15 runs).
 //!
 //! The one-lane and eight-lane implementations round differently only in `sin`/`cos` (libm for `f32`, Agner Fog's
 //! vector polynomials for `F8`, both within about 2 ulp), so a frame uses one of them

@@ -322,14 +322,15 @@ impl OceanGrid {
     }
 }
 
-crate::lane::simd_kernel! {
+crate::lane::simd_kernel_avx512! {
     /// Stage-1 heights of one stored row (`xs`: the rest coordinates of its span's columns;
     /// `z`: the row's).
     fn stage1_row(stage1: &Stage1, xs: &[f32], z: f32, row: &mut [f32])
         => stage1_row_lanes
 }
 
-/// Eight columns at a time; the last group repeats its final column.
+/// A lane group of columns at a time (eight or sixteen); the last group repeats its final
+/// column.
 #[inline(always)]
 fn stage1_row_lanes<L: Lane>(stage1: &Stage1, xs: &[f32], z: f32, row: &mut [f32]) {
     let pz = L::splat(z);
