@@ -16,7 +16,7 @@ measure() { # args...: prints "median min max peakMB"
     ts+=("$t"); ms+=("$m")
   done
   printf '%s\n' "${ts[@]}" | sort -n | awk -v m="$(printf '%s\n' "${ms[@]}" | sort -n | tail -1)" \
-    '{a[NR]=$1} END{printf "%.2f s | %.2f s | %.2f s | %.0f MB", a[int((NR+1)/2)], a[1], a[NR], m/1024}'
+    '{a[NR]=$1} END{printf "%.2f s | %.2f s | %.2f s | %.0f MiB", a[int((NR+1)/2)], a[1], a[NR], m/1024}'
 }
 echo "| command (N = 2048, 1920x1080) | median | min | max | peak RSS |"
 echo "|---|---|---|---|---|"
@@ -48,7 +48,7 @@ for _ in $(seq "$runs"); do
 done
 for t in 1 2; do
   printf '%s\n' ${t_runs[$t]} | sort -n | awk -v t=$t -v m="$(printf '%s\n' ${m_runs[$t]} | sort -n | tail -1)" \
-    '{a[NR]=$1} END{printf "| %s | %.2f s | %.2f s | %.2f s | %.0f MB |\n", t, a[int((NR+1)/2)], a[1], a[NR], m/1024}'
+    '{a[NR]=$1} END{printf "| %s | %.2f s | %.2f s | %.2f s | %.0f MiB |\n", t, a[int((NR+1)/2)], a[1], a[NR], m/1024}'
 done
 med() { printf '%s\n' $1 | sort -n | awk '{a[NR]=$1} END{print a[int((NR+1)/2)]}'; }
 echo
