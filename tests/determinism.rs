@@ -108,7 +108,39 @@ fn culling_never_changes_the_image() {
         assert!(rows < thinned.ocean.n / 2, "{rows} rows kept");
         cases.push(thinned);
     }
-    for scene in &cases {
+    // Opaque cloud triangles inside other spheres are left out too: close up, where the
+    // spheres are large on screen, at 4 samples, and with the eye inside a cloud (its own
+    // spheres then hide nothing; the others still do).
+    let close = |eye: &str, target: &str| {
+        Scene::preset_with_overrides(
+            Preset::Original,
+            &[
+                "ocean.n=128".into(),
+                "frame.width=240".into(),
+                "frame.height=135".into(),
+                "frame.samples=4".into(),
+                format!("camera.eye={eye}"),
+                format!("camera.target={target}"),
+            ],
+        )
+        .unwrap()
+    };
+    let first = stormsea::geometry::layout(&Preset::Original.scene().clouds)[0].center;
+    let at = |p: glam::Vec3| format!("[{}, {}, {}]", p.x, p.y, p.z);
+    let enclosing = cases.len();
+    cases.push(close(
+        &at(first + glam::Vec3::new(0.0, -150.0, 300.0)),
+        &at(first),
+    ));
+    cases.push(close(
+        &at(first),
+        &at(first + glam::Vec3::new(300.0, 0.0, 0.0)),
+    ));
+    cases.push(close("[0.0, 100.0, 600.0]", "[20.0, 380.0, 0.0]"));
+    // The whole sky at full size: here leaving out triangles that are inside another
+    // sphere by any depth at all (DEPTH_ORDER_ULPS = 0) changes one pixel.
+    cases.push(Scene::preset_with_overrides(Preset::Original, &["ocean.n=128".into()]).unwrap());
+    for (k, scene) in cases.iter().enumerate() {
         let on = render_with(scene, View::Shaded, Culling::On).unwrap();
         let off = render_with(scene, View::Shaded, Culling::Off).unwrap();
         assert!(
@@ -116,6 +148,13 @@ fn culling_never_changes_the_image() {
             "culling must drop something here"
         );
         assert_eq!(off.stats.counters.vertices_culled, 0);
-        assert_eq!(on.image, off.image);
+        assert_eq!(off.stats.counters.triangles_enclosed, 0);
+        if k == 1 || k >= enclosing {
+            assert!(
+                on.stats.counters.triangles_enclosed > 0,
+                "case {k}: no cloud triangle left out"
+            );
+        }
+        assert_eq!(on.image, off.image, "case {k}");
     }
 }

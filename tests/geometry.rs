@@ -212,3 +212,145 @@ fn grid_with_rows_left_out_is_watertight_and_batches_match() {
     assert_eq!(culled.rows, g.rows);
     assert!(culled.stored_count() < g.stored_count());
 }
+
+/// A mesh of the given spheres (the preset's tessellation) seen by `scene`'s camera.
+fn spheres(list: &[(glam::Vec3, f32)]) -> stormsea::geometry::CloudMesh {
+    let c = Preset::Original.scene().clouds;
+    stormsea::geometry::CloudMesh {
+        spheres: list
+            .iter()
+            .map(|&(center, radius)| stormsea::geometry::Sphere { center, radius })
+            .collect(),
+        unit: UvSphere::new(c.rings, c.segments),
+        culled: 0,
+    }
+}
+
+#[test]
+fn sphere_inner_radius_touches_the_nearest_face_plane() {
+    // 16 x 32 UV sphere: the least face-plane distance is the pole fans' (or the bands'),
+    // just under cos(pi/32)^2; no vertex pair can be nearer the centre than it.
+    let u = UvSphere::new(16, 32);
+    let r = u.inner_radius();
+    let pi = std::f32::consts::PI;
+    assert!(r < 1.0 && r > (pi / 32.0).cos().powi(2) - 1e-3, "{r}");
+    for t in &u.triangles {
+        let [a, b, c] = t.map(|k| u.points[k as usize]);
+        let n = (b - a).cross(c - a).normalize();
+        assert!(n.dot(a).abs() >= r, "a face plane nearer than {r}");
+    }
+}
+
+#[test]
+fn enclosed_cloud_triangles_lie_inside_another_sphere() {
+    use glam::Vec3;
+    use stormsea::geometry::Camera;
+    let scene = Preset::Original.scene();
+    let camera = Camera::new(&scene);
+    let o = Vec3::new(0.0, 380.0, 0.0);
+    // B; A wholly inside it; C half in and half out; D inside A only, A being too small
+    // to hide anything at this distance (its inner ball shrinks by the depth separation).
+    let m = spheres(&[
+        (o, 100.0),
+        (o + Vec3::new(10.0, 0.0, 0.0), 30.0),
+        (o + Vec3::new(95.0, 0.0, 0.0), 30.0),
+    ]);
+    let per = m.unit.triangles.len();
+    let faces = m.unenclosed_faces(&camera);
+    let by_sphere = |s: usize| {
+        (0..faces.triangle_count())
+            .filter(|&t| faces.id(t) as usize / per == s)
+            .count()
+    };
+    let (b, c) = (by_sphere(0), by_sphere(2));
+    assert!(
+        b < per && b > per * 9 / 10,
+        "B keeps {b} of {per}: all but its cap inside C"
+    );
+    assert_eq!(by_sphere(1), 0, "A lies wholly inside B");
+    assert!(c > per / 4 && c < per * 3 / 4, "C keeps {c} of {per}");
+    assert_eq!(faces.enclosed, 3 * per - b - c);
+    // What it keeps are the mesh's own triangles, in mesh order.
+    for t in 0..faces.triangle_count() {
+        assert_eq!(faces.triangle(t), m.triangle(faces.id(t) as usize));
+        assert!(t == 0 || faces.id(t - 1) < faces.id(t));
+    }
+    // Every left-out triangle has its corners inside another sphere's inner ball less the
+    // depth separation at that sphere's far side.
+    let limit = |s: &stormsea::geometry::Sphere| {
+        s.radius * m.unit.inner_radius()
+            - camera.depth_separation(camera.view_depth(s.center) + s.radius)
+    };
+    let kept: std::collections::HashSet<u32> =
+        (0..faces.triangle_count()).map(|t| faces.id(t)).collect();
+    for t in (0..3 * per).filter(|t| !kept.contains(&(*t as u32))) {
+        let own = t / per;
+        let inside = m.spheres.iter().enumerate().any(|(j, s)| {
+            j != own
+                && m.triangle(t)
+                    .iter()
+                    .all(|&k| m.vertex(k as usize).0.distance(s.center) < limit(s))
+        });
+        assert!(inside, "triangle {t} left out but inside no other sphere");
+    }
+    // From inside B (and A) neither hides the other: the eye is not outside them.
+    let mut inside = scene.clone();
+    inside.camera.eye = o.into();
+    inside.camera.target = (o + Vec3::X).into();
+    let ab = spheres(&[(o, 100.0), (o + Vec3::new(10.0, 0.0, 0.0), 30.0)]);
+    assert_eq!(ab.unenclosed_faces(&Camera::new(&inside)).enclosed, 0);
+    // C, ahead of that eye, still hides the part of B inside it.
+    let inside_faces = m.unenclosed_faces(&Camera::new(&inside));
+    assert!(inside_faces.enclosed > 0 && inside_faces.enclosed < per / 2);
+    // Far away the separation exceeds A's inner ball: D inside A alone stays.
+    let mut far = scene.clone();
+    far.camera.eye = [0.0, 380.0, 2900.0];
+    far.camera.target = o.into();
+    let ad = spheres(&[(o, 30.0), (o + Vec3::new(2.0, 0.0, 0.0), 20.0)]);
+    let cam = Camera::new(&far);
+    let inner = m.unit.inner_radius();
+    assert!(cam.depth_separation(cam.view_depth(o) + 30.0) > 30.0 * inner - 22.0);
+    assert_eq!(ad.unenclosed_faces(&cam).enclosed, 0);
+    assert_eq!(ad.unenclosed_faces(&camera).enclosed, per);
+}
+
+#[test]
+fn depth_separation_orders_window_depths() {
+    // Two points a depth separation apart along a ray through any part of the viewport,
+    // at any distance, have window depths (OpenGL, glDepthRange 0..1, computed in f64) at
+    // least DEPTH_ORDER_ULPS * 2^-24 apart; half the separation is not always enough.
+    use glam::DVec3;
+    use stormsea::geometry::camera::DEPTH_ORDER_ULPS;
+    use stormsea::geometry::Camera;
+    let camera = Camera::new(&Preset::Original.scene());
+    let m = (camera.proj * camera.view).as_dmat4();
+    let window_z = |p: DVec3| {
+        let c = m * p.extend(1.0);
+        c.z / c.w * 0.5 + 0.5
+    };
+    let inv = camera.view.as_dmat4().inverse();
+    let need = DEPTH_ORDER_ULPS as f64 * (-24f64).exp2();
+    let ty = (30f64).to_radians().tan();
+    let tx = ty * 1920.0 / 1080.0;
+    let mut tight = f64::INFINITY;
+    for (sx, sy) in [
+        (0.0, 0.0),
+        (1.0, 1.0),
+        (-1.0, 1.0),
+        (0.5, -0.7),
+        (-1.0, -1.0),
+    ] {
+        // The ray in view space, then world space (all in f64: the gaps are tiny).
+        let dir = DVec3::new(sx * tx, sy * ty, -1.0).normalize();
+        for depth in [1.0f32, 10.0, 100.0, 700.0, 1500.0, 2900.0] {
+            let gap = camera.depth_separation(depth) as f64;
+            let far_t = depth as f64 / -dir.z;
+            let at = |t: f64| inv.transform_point3(dir * t);
+            let dz = window_z(at(far_t)) - window_z(at(far_t - gap));
+            assert!(dz >= need * (1.0 - 1e-6), "({sx}, {sy}) at {depth}: {dz:e}");
+            tight = tight.min(dz / need);
+        }
+    }
+    // At a corner ray the bound is nearly exact.
+    assert!(tight < 1.05, "{tight}");
+}

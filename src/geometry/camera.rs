@@ -4,6 +4,11 @@
 use crate::scene::Scene;
 use glam::{Mat4, Vec3, Vec4};
 
+/// Window-depth units (`2^-24`, the spacing of floats just below 1) that
+/// [`Camera::depth_separation`] keeps between two points: far more than the rounding of a
+/// vertex's window depth and of the interpolation between vertices.
+pub const DEPTH_ORDER_ULPS: u32 = 16;
+
 #[derive(Clone, Copy, Debug)]
 pub struct Camera {
     pub view: Mat4,
@@ -11,6 +16,12 @@ pub struct Camera {
     pub eye: Vec3,
     /// Frustum planes `(a, b, c, d)` with `a x + b y + c z + d >= 0` inside (world space).
     pub planes: [Vec4; 6],
+    /// Near and far plane distances.
+    pub near: f32,
+    pub far: f32,
+    /// Cosine of the widest angle between a ray through the viewport and the view axis (a
+    /// corner ray's).
+    pub corner_cos: f32,
 }
 
 impl Camera {
@@ -24,12 +35,40 @@ impl Camera {
         let (r0, r1, r2, r3) = (m.row(0), m.row(1), m.row(2), m.row(3));
         // Gribb-Hartmann: left, right, bottom, top, near, far.
         let planes = [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r3 + r2, r3 - r2];
+        let ty = (c.fov_y.to_radians() * 0.5).tan();
+        let corner_tan_sq = ty * ty * (1.0 + aspect * aspect);
         Camera {
             view,
             proj,
             eye,
             planes,
+            near: c.near,
+            far: c.far,
+            corner_cos: 1.0 / (1.0 + corner_tan_sq).sqrt(),
         }
+    }
+
+    /// Distance of `p` in front of the eye along the view axis (view-space `-z`).
+    pub fn view_depth(&self, p: Vec3) -> f32 {
+        -self.view.transform_point3(p).z
+    }
+
+    /// A distance that orders depths surely: two points on one ray through the viewport,
+    /// at least this far apart and both no deeper than `depth` (view-axis distance), have
+    /// window depths [`DEPTH_ORDER_ULPS`] units of `2^-24` or more apart, so however a
+    /// rasterizer rounds them (a few units each: the clip z, the divide, the plane) the
+    /// nearer one wins the depth test.
+    ///
+    /// Window depth is `f/(f-n) - f n / ((f-n) d)` at view-axis distance `d`, so a view-axis
+    /// gap `g` at distances up to `depth` separates it by at least `f n g / ((f-n) depth^2)`;
+    /// along a ray the view-axis gap is the distance times at least [`Camera::corner_cos`].
+    pub fn depth_separation(&self, depth: f32) -> f32 {
+        let (n, f) = (self.near as f64, self.far as f64);
+        let dz = DEPTH_ORDER_ULPS as f64 * (-24f64).exp2();
+        let d = depth as f64;
+        // Rounded up well past the f32 rounding of the inputs (the bound is tight at the
+        // corner rays).
+        (dz * d * d * (f - n) / (f * n * self.corner_cos as f64) * 1.001) as f32
     }
 
     /// False only when the ball lies wholly outside one frustum plane.

@@ -5,9 +5,11 @@
 //! not reproduced). All spheres share one topology, so indices are implicit:
 //! sphere `s`, local triangle `k` uses `topology[k] + s * vertices_per_sphere`.
 
+use super::camera::Camera;
 use super::rng::Rng;
 use crate::scene::Clouds;
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// One sphere of a cloud, in world space (cloud scale already applied).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,6 +102,23 @@ impl UvSphere {
         }
         UvSphere { points, triangles }
     }
+
+    /// Radius of a ball about the centre that no triangle reaches: the least distance from
+    /// the centre to a triangle's plane (a triangle is no nearer than its plane), so the
+    /// ball lies inside the closed surface.
+    pub fn inner_radius(&self) -> f32 {
+        let p = |k: u32| self.points[k as usize].as_dvec3();
+        let least = self.triangles.iter().fold(f64::INFINITY, |m, t| {
+            let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+            let n = (b - a).cross(c - a);
+            match n.length() {
+                0.0 => m,
+                l => m.min(n.dot(a).abs() / l),
+            }
+        });
+        // Rounded down, so the f32 radius is no larger than the bound.
+        (least * (1.0 - 1e-6)) as f32
+    }
 }
 
 /// The cloud spheres a frame draws, in layout order, with the shared sphere topology.
@@ -180,6 +199,182 @@ impl CloudMesh {
         let per_t = self.unit.triangles.len();
         let base = ((t / per_t) * self.unit.points.len()) as u32;
         let k = self.unit.triangles[t % per_t];
+        [k[0] + base, k[1] + base, k[2] + base]
+    }
+
+    /// The triangles an opaque draw from `camera` needs: all but those lying wholly inside
+    /// another sphere of the mesh, deeper than [`Camera::depth_separation`], which the
+    /// other sphere's front faces hide at every sample.
+    ///
+    /// Why that holds: sphere `B` qualifies only if its ball lies wholly beyond the near
+    /// plane, so the eye is outside it and none of its triangles is clipped there. A ray
+    /// from the eye through a sample to a point `p` of a triangle inside `B` enters `B`'s
+    /// closed surface before `p`, through a front face that covers the sample (setup and
+    /// the fill rule are watertight); `p` lies at least the separation inside that surface,
+    /// so its depth loses the test however both are rounded. The nearest surface along
+    /// every ray is never such a triangle, so every sample keeps the same winner and the
+    /// image is unchanged. Blended draws need every layer, so they keep the whole mesh.
+    pub fn unenclosed_faces(&self, camera: &Camera) -> CloudFaces {
+        let unit = &self.unit;
+        let inner = unit.inner_radius();
+        // How far a vertex of sphere `s` (centre + unit * radius, in f32) may lie from where
+        // exact arithmetic puts it.
+        let rounding = |s: &Sphere| 4.0 * f32::EPSILON * (s.center.abs().max_element() + s.radius);
+        // The balls that hide what lies in them: the inner ball of each sphere wholly
+        // beyond the near plane, less the depth separation at its far side and the rounding
+        // of its vertices; by centre x, for a sweep.
+        let mut balls: Vec<(Vec3, f32)> = self
+            .spheres
+            .iter()
+            .filter_map(|s| {
+                let depth = camera.view_depth(s.center);
+                if depth - s.radius <= camera.near {
+                    return None;
+                }
+                let r = s.radius * inner - camera.depth_separation(depth + s.radius) - rounding(s);
+                (r > 0.0).then_some((s.center, r))
+            })
+            .collect();
+        balls.sort_by(|a, b| a.0.x.total_cmp(&b.0.x));
+        let widest = balls.iter().fold(0.0f32, |m, b| m.max(b.1));
+        let per_t = unit.triangles.len();
+        // Every triangle kept: a bit per triangle, none past the last.
+        let full: Vec<u64> = (0..per_t.div_ceil(64))
+            .map(|i| match per_t - i * 64 {
+                k if k >= 64 => !0,
+                k => (1u64 << k) - 1,
+            })
+            .collect();
+        let north_to_south = unit.points.windows(2).all(|w| w[0].y >= w[1].y);
+        // The unit points by coordinate, for the vertex tests' lanes.
+        let coord = |f: fn(&Vec3) -> f32| unit.points.iter().map(f).collect::<Vec<f32>>();
+        let (xs, ys, zs) = (coord(|p| p.x), coord(|p| p.y), coord(|p| p.z));
+        // Per sphere, a bit per triangle it keeps.
+        let keep: Vec<Vec<u64>> = self
+            .spheres
+            .par_iter()
+            .map(|s| {
+                let reach = s.radius + widest;
+                let lo = balls.partition_point(|b| b.0.x < s.center.x - reach);
+                let hi = balls.partition_point(|b| b.0.x <= s.center.x + reach);
+                // Vertex u (unit) lies in ball (c, r) when |s.center + radius u - c| < r:
+                // u . d > (radius^2 + |d|^2 - r^2) / (2 radius) with d = c - s.center (|u| is
+                // 1 to within rounding, allowed for with the dot's own rounding).
+                let mut near: Vec<(Vec3, f32)> = Vec::new();
+                for &(c, r) in &balls[lo..hi] {
+                    let r = r - rounding(s);
+                    let d = c - s.center;
+                    let dist = d.length();
+                    if r <= 0.0 || dist >= r + s.radius || c == s.center && r <= s.radius {
+                        continue;
+                    }
+                    if dist + s.radius * (1.0 + 1e-6) < r {
+                        return vec![0; full.len()];
+                    }
+                    let (rad, dd, rr) = (s.radius as f64, dist as f64, r as f64);
+                    let t = (rad * rad * (1.0 + 1e-6) + dd * dd - rr * rr) / (2.0 * rad);
+                    // Widened by the f32 rounding of t and of the dot below.
+                    let t = t as f32;
+                    near.push((
+                        d,
+                        t + 4.0 * f32::EPSILON * t.abs() + 8.0 * f32::EPSILON * dist,
+                    ));
+                    if near.len() == 64 {
+                        break;
+                    }
+                }
+                let mut words_out = full.clone();
+                if near.is_empty() {
+                    return words_out;
+                }
+                let mut inside = vec![0u64; unit.points.len()];
+                for (j, &(d, t)) in near.iter().enumerate() {
+                    // Only vertices in the cap's band of latitudes (unit y within the cap's
+                    // polar angle range, widened a little) can pass: where the points run
+                    // from north to south (as UvSphere::new makes them), only that band is
+                    // tested.
+                    let dist = d.length();
+                    let (axis, cap) = (d.y / dist, (t / dist).clamp(-1.0, 1.0));
+                    let (pa, half) = (axis.clamp(-1.0, 1.0).acos(), cap.acos());
+                    let top = (pa - half - 1e-3).max(0.0).cos();
+                    let bottom = (pa + half + 1e-3).min(std::f32::consts::PI).cos();
+                    let (lo, hi) = match north_to_south {
+                        true => (
+                            unit.points.partition_point(|p| p.y > top),
+                            unit.points.partition_point(|p| p.y >= bottom),
+                        ),
+                        false => (0, unit.points.len()),
+                    };
+                    let bit = 1u64 << j;
+                    let points = xs[lo..hi].iter().zip(&ys[lo..hi]).zip(&zs[lo..hi]);
+                    for (m, ((x, y), z)) in inside[lo..hi].iter_mut().zip(points) {
+                        *m |= if x * d.x + y * d.y + z * d.z > t {
+                            bit
+                        } else {
+                            0
+                        };
+                    }
+                }
+                for (word, tris) in words_out.iter_mut().zip(unit.triangles.chunks(64)) {
+                    for (k, t) in tris.iter().enumerate() {
+                        let shared = t.iter().fold(!0u64, |m, &v| m & inside[v as usize]);
+                        *word &= !(((shared != 0) as u64) << k);
+                    }
+                }
+                words_out
+            })
+            .collect();
+        let count: usize = keep
+            .iter()
+            .map(|w| w.iter().map(|x| x.count_ones() as usize).sum::<usize>())
+            .sum();
+        let mut ids = Vec::with_capacity(count);
+        for (a, w) in keep.iter().enumerate() {
+            for (i, &word) in w.iter().enumerate() {
+                let base = (a * per_t + i * 64) as u32;
+                let mut bits = word;
+                while bits != 0 {
+                    ids.push(base + bits.trailing_zeros());
+                    bits &= bits - 1;
+                }
+            }
+        }
+        CloudFaces {
+            enclosed: self.triangle_count() - ids.len(),
+            ids,
+            topology: unit.triangles.clone(),
+            points: unit.points.len() as u32,
+        }
+    }
+}
+
+/// Some of a [`CloudMesh`]'s triangles, in mesh order, as an index source of their own
+/// (triangle `t` here is mesh triangle `ids[t]`).
+#[derive(Clone, Debug, Default)]
+pub struct CloudFaces {
+    ids: Vec<u32>,
+    topology: Vec<[u32; 3]>,
+    points: u32,
+    /// Mesh triangles left out as hidden inside another sphere.
+    pub enclosed: usize,
+}
+
+impl CloudFaces {
+    pub fn triangle_count(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// The mesh triangle number of triangle `t`.
+    pub fn id(&self, t: usize) -> u32 {
+        self.ids[t]
+    }
+
+    #[inline]
+    pub fn triangle(&self, t: usize) -> [u32; 3] {
+        let id = self.ids[t] as usize;
+        let per_t = self.topology.len();
+        let base = (id / per_t) as u32 * self.points;
+        let k = self.topology[id % per_t];
         [k[0] + base, k[1] + base, k[2] + base]
     }
 }

@@ -12,7 +12,7 @@ pub(crate) mod rng;
 
 pub use blocks::BlockMask;
 pub use camera::Camera;
-pub use clouds::{layout, Cloud, CloudMesh, Sphere, UvSphere};
+pub use clouds::{layout, Cloud, CloudFaces, CloudMesh, Sphere, UvSphere};
 pub use lod::lod_rows;
 pub use ocean::{displacement_bounds, grid_coord, OceanGrid, Stage1};
 pub use rng::Rng;
@@ -38,5 +38,14 @@ impl crate::pipeline::Indices for CloudMesh {
     }
     fn triangle(&self, t: usize) -> [u32; 3] {
         CloudMesh::triangle(self, t)
+    }
+}
+
+impl crate::pipeline::Indices for CloudFaces {
+    fn triangle_count(&self) -> usize {
+        CloudFaces::triangle_count(self)
+    }
+    fn triangle(&self, t: usize) -> [u32; 3] {
+        CloudFaces::triangle(self, t)
     }
 }

@@ -15,6 +15,11 @@ pub struct Counters {
     #[serde(default)]
     pub vertices_left_out: u64,
     pub triangles_in: u64,
+    /// Opaque cloud triangles left out before the draw as hidden inside another sphere
+    /// ([`CloudMesh::unenclosed_faces`](crate::geometry::CloudMesh::unenclosed_faces)); not
+    /// in `triangles_in`.
+    #[serde(default)]
+    pub triangles_enclosed: u64,
     pub triangles_culled: u64,
     /// Set-up triangles dropped for facing ([`Cull::Back`](super::draw::Cull)).
     pub triangles_backface: u64,
@@ -54,6 +59,7 @@ impl Counters {
         self.vertices_culled += o.vertices_culled;
         self.vertices_left_out += o.vertices_left_out;
         self.triangles_in += o.triangles_in;
+        self.triangles_enclosed += o.triangles_enclosed;
         self.triangles_culled += o.triangles_culled;
         self.triangles_backface += o.triangles_backface;
         self.triangles_clipped += o.triangles_clipped;
