@@ -773,7 +773,7 @@ pub fn counters_text(c: &Counters) -> String {
     let covered = c.pixels_shaded.max(1) as f64;
     format!(
         "  vertices      {} shaded, {} culled{}\n  \
-         triangles     {} in{}, {} culled (outside), {} clipped, {} back-facing, {} degenerate, \
+         triangles     {} in, {} culled (outside{}), {} clipped, {} back-facing, {} degenerate, \
          {} cover no sample, {} set up, {} hidden (coarse depth)\n  \
          binning       {} chunks, {} shading tiles\n  \
          fragments     {} ({:.2} per covered pixel), {} failed the depth test ({:.1} %)\n  \
@@ -787,11 +787,11 @@ pub fn counters_text(c: &Counters) -> String {
             k => format!(", {k} left out (ocean.lod)"),
         },
         c.triangles_in,
+        c.triangles_culled,
         match c.triangles_enclosed {
             0 => String::new(),
-            k => format!(" ({k} more left out inside other cloud spheres)"),
+            k => format!(", or {k} inside other cloud spheres"),
         },
-        c.triangles_culled,
         c.triangles_clipped,
         c.triangles_backface,
         c.triangles_degenerate,

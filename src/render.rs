@@ -88,7 +88,8 @@ pub struct Geometry {
     pub grid: OceanGrid,
     pub clouds: CloudMesh,
     /// The cloud triangles the opaque draw needs ([`CloudMesh::unenclosed_faces`]), when
-    /// culling is on and the clouds are opaque; otherwise the draw takes the whole mesh.
+    /// culling is on and the clouds are opaque; otherwise the draw takes the whole mesh
+    /// (either way numbered as in the mesh).
     pub cloud_faces: Option<CloudFaces>,
     /// How the clouds are shaded (the vertex stage stores what that shader reads).
     pub cloud_model: CloudModel,

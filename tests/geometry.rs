@@ -257,11 +257,7 @@ fn enclosed_cloud_triangles_lie_inside_another_sphere() {
     ]);
     let per = m.unit.triangles.len();
     let faces = m.unenclosed_faces(&camera);
-    let by_sphere = |s: usize| {
-        (0..faces.triangle_count())
-            .filter(|&t| faces.id(t) as usize / per == s)
-            .count()
-    };
+    let by_sphere = |s: usize| (s * per..(s + 1) * per).filter(|&t| faces.keeps(t)).count();
     let (b, c) = (by_sphere(0), by_sphere(2));
     assert!(
         b < per && b > per * 9 / 10,
@@ -270,10 +266,27 @@ fn enclosed_cloud_triangles_lie_inside_another_sphere() {
     assert_eq!(by_sphere(1), 0, "A lies wholly inside B");
     assert!(c > per / 4 && c < per * 3 / 4, "C keeps {c} of {per}");
     assert_eq!(faces.enclosed, 3 * per - b - c);
-    // What it keeps are the mesh's own triangles, in mesh order.
+    // The mesh's own triangles, numbered as there; the live runs are the kept ones, in
+    // order, from any start to any end.
+    assert_eq!(faces.triangle_count(), 3 * per);
     for t in 0..faces.triangle_count() {
-        assert_eq!(faces.triangle(t), m.triangle(faces.id(t) as usize));
-        assert!(t == 0 || faces.id(t - 1) < faces.id(t));
+        assert_eq!(faces.triangle(t), m.triangle(t));
+    }
+    use stormsea::pipeline::Indices;
+    for (start, end) in [
+        (0, 3 * per),
+        (0, 1),
+        (5, 900),
+        (per - 3, 2 * per + 70),
+        (64, 128),
+    ] {
+        let mut runs = Vec::new();
+        faces.live_runs(start, end, &mut |a, b| runs.push((a, b)));
+        let listed: Vec<usize> = runs.iter().flat_map(|&(a, b)| a..b).collect();
+        let want: Vec<usize> = (start..end).filter(|&t| faces.keeps(t)).collect();
+        assert_eq!(listed, want, "{start}..{end}");
+        assert!(runs.iter().all(|&(a, b)| a < b));
+        assert!(runs.windows(2).all(|w| w[0].1 < w[1].0), "runs apart");
     }
     // Every left-out triangle has its corners inside another sphere's inner ball less the
     // depth separation at that sphere's far side.
@@ -281,9 +294,7 @@ fn enclosed_cloud_triangles_lie_inside_another_sphere() {
         s.radius * m.unit.inner_radius()
             - camera.depth_separation(camera.view_depth(s.center) + s.radius)
     };
-    let kept: std::collections::HashSet<u32> =
-        (0..faces.triangle_count()).map(|t| faces.id(t)).collect();
-    for t in (0..3 * per).filter(|t| !kept.contains(&(*t as u32))) {
+    for t in (0..3 * per).filter(|&t| !faces.keeps(t)) {
         let own = t / per;
         let inside = m.spheres.iter().enumerate().any(|(j, s)| {
             j != own

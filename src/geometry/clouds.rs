@@ -324,35 +324,38 @@ impl CloudMesh {
                 words_out
             })
             .collect();
-        let count: usize = keep
-            .iter()
-            .map(|w| w.iter().map(|x| x.count_ones() as usize).sum::<usize>())
-            .sum();
-        let mut ids = Vec::with_capacity(count);
+        // One bit per mesh triangle, set where it is kept.
+        let total = self.triangle_count();
+        let mut kept = vec![0u64; total.div_ceil(64)];
         for (a, w) in keep.iter().enumerate() {
             for (i, &word) in w.iter().enumerate() {
-                let base = (a * per_t + i * 64) as u32;
                 let mut bits = word;
                 while bits != 0 {
-                    ids.push(base + bits.trailing_zeros());
+                    let t = a * per_t + i * 64 + bits.trailing_zeros() as usize;
+                    kept[t / 64] |= 1 << (t % 64);
                     bits &= bits - 1;
                 }
             }
         }
+        let count: usize = kept.iter().map(|w| w.count_ones() as usize).sum();
         CloudFaces {
-            enclosed: self.triangle_count() - ids.len(),
-            ids,
+            enclosed: total - count,
+            kept,
+            total,
             topology: unit.triangles.clone(),
             points: unit.points.len() as u32,
         }
     }
 }
 
-/// Some of a [`CloudMesh`]'s triangles, in mesh order, as an index source of their own
-/// (triangle `t` here is mesh triangle `ids[t]`).
+/// A [`CloudMesh`]'s triangles, numbered as in the mesh, with the ones a draw needs marked:
+/// its [`Indices::live_runs`](crate::pipeline::Indices::live_runs) are the runs of marked
+/// triangles, so the rasterizer counts the rest culled without fetching them.
 #[derive(Clone, Debug, Default)]
 pub struct CloudFaces {
-    ids: Vec<u32>,
+    /// A bit per mesh triangle, set where it is kept.
+    kept: Vec<u64>,
+    total: usize,
     topology: Vec<[u32; 3]>,
     points: u32,
     /// Mesh triangles left out as hidden inside another sphere.
@@ -360,21 +363,44 @@ pub struct CloudFaces {
 }
 
 impl CloudFaces {
+    /// The mesh's triangle count (kept or not).
     pub fn triangle_count(&self) -> usize {
-        self.ids.len()
+        self.total
     }
 
-    /// The mesh triangle number of triangle `t`.
-    pub fn id(&self, t: usize) -> u32 {
-        self.ids[t]
+    /// Whether mesh triangle `t` is kept.
+    pub fn keeps(&self, t: usize) -> bool {
+        self.kept[t / 64] >> (t % 64) & 1 != 0
     }
 
     #[inline]
     pub fn triangle(&self, t: usize) -> [u32; 3] {
-        let id = self.ids[t] as usize;
         let per_t = self.topology.len();
-        let base = (id / per_t) as u32 * self.points;
-        let k = self.topology[id % per_t];
+        let base = (t / per_t) as u32 * self.points;
+        let k = self.topology[t % per_t];
         [k[0] + base, k[1] + base, k[2] + base]
+    }
+
+    /// The first triangle from `t` (up to `end`) whose bit is `set`.
+    fn next(&self, mut t: usize, end: usize, set: bool) -> usize {
+        while t < end {
+            let word = self.kept[t / 64] ^ if set { 0 } else { !0 };
+            let bits = word >> (t % 64);
+            if bits != 0 {
+                return (t + bits.trailing_zeros() as usize).min(end);
+            }
+            t = (t / 64 + 1) * 64;
+        }
+        end
+    }
+
+    /// The runs of kept triangles within `start..end`, in order.
+    pub fn kept_runs(&self, start: usize, end: usize, each: &mut dyn FnMut(usize, usize)) {
+        let mut t = self.next(start, end, true);
+        while t < end {
+            let stop = self.next(t, end, false);
+            each(t, stop);
+            t = self.next(stop, end, true);
+        }
     }
 }

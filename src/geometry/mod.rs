@@ -48,4 +48,7 @@ impl crate::pipeline::Indices for CloudFaces {
     fn triangle(&self, t: usize) -> [u32; 3] {
         CloudFaces::triangle(self, t)
     }
+    fn live_runs(&self, start: usize, end: usize, each: &mut dyn FnMut(usize, usize)) {
+        CloudFaces::kept_runs(self, start, end, each)
+    }
 }

@@ -15,9 +15,9 @@ pub struct Counters {
     #[serde(default)]
     pub vertices_left_out: u64,
     pub triangles_in: u64,
-    /// Opaque cloud triangles left out before the draw as hidden inside another sphere
-    /// ([`CloudMesh::unenclosed_faces`](crate::geometry::CloudMesh::unenclosed_faces)); not
-    /// in `triangles_in`.
+    /// Opaque cloud triangles left out of the draw as hidden inside another sphere
+    /// ([`CloudMesh::unenclosed_faces`](crate::geometry::CloudMesh::unenclosed_faces));
+    /// the rasterizer counts them among `triangles_culled`, unfetched.
     #[serde(default)]
     pub triangles_enclosed: u64,
     pub triangles_culled: u64,
