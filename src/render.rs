@@ -1,9 +1,7 @@
 //! One frame from a scene: geometry, vertex stage, then the pipeline (or the wireframe view).
 //! This is the only module that knows both the scene's contents and the pipeline.
 
-use crate::geometry::{
-    lightning, lod_rows, BlockMask, Camera, CloudFaces, CloudMesh, OceanGrid, Sphere,
-};
+use crate::geometry::{lightning, lod_rows, BlockMask, Camera, CloudMesh, OceanGrid, Sphere};
 use crate::lane::{load_clamped, Lane};
 use crate::output::{heatmap, wireframe, HeatKind, WireLayer};
 use crate::pipeline::vertex::{store_codes, Derived, RowOut, Viewport};
@@ -87,10 +85,6 @@ pub struct Geometry {
     pub camera: Camera,
     pub grid: OceanGrid,
     pub clouds: CloudMesh,
-    /// The cloud triangles the opaque draw needs ([`CloudMesh::unenclosed_faces`]), when
-    /// culling is on and the clouds are opaque; otherwise the draw takes the whole mesh
-    /// (either way numbered as in the mesh).
-    pub cloud_faces: Option<CloudFaces>,
     /// How the clouds are shaded (the vertex stage stores what that shader reads).
     pub cloud_model: CloudModel,
     /// The lightning bolt's ribbons (positions, triangles); empty without lightning.
@@ -133,20 +127,20 @@ impl Geometry {
             || {
                 let visible = |s: &Sphere| !cull || camera.may_see_sphere(s.center, s.radius);
                 match scene.clouds.model {
+                    // Opaque: the triangles inside other spheres left out when culling.
                     CloudModel::Phong => {
-                        let mesh = CloudMesh::build_visible(&scene.clouds, visible);
-                        let faces = cull.then(|| mesh.unenclosed_faces(&camera));
-                        (mesh, faces)
+                        let mut mesh = CloudMesh::build_visible(&scene.clouds, visible);
+                        mesh.faces = cull.then(|| mesh.unenclosed_faces(&camera));
+                        mesh
                     }
                     // Blended: submitted back to front.
                     CloudModel::Report => {
                         let eye = Vec3::from(scene.camera.eye);
-                        (CloudMesh::build_sorted(&scene.clouds, eye, visible), None)
+                        CloudMesh::build_sorted(&scene.clouds, eye, visible)
                     }
                 }
             },
         );
-        let (clouds, cloud_faces) = clouds;
         let bolt = if scene.lightning.enabled {
             let eye = Vec3::from(scene.camera.eye);
             lightning::ribbons(&lightning::bolt(&scene.lightning), eye)
@@ -157,7 +151,6 @@ impl Geometry {
             camera,
             grid,
             clouds,
-            cloud_faces,
             cloud_model: scene.clouds.model,
             bolt,
         }
@@ -265,10 +258,7 @@ impl Shading {
             match self.cloud_model {
                 CloudModel::Phong => Draw {
                     vertices: clouds,
-                    indices: match &geometry.cloud_faces {
-                        Some(faces) => faces,
-                        None => &geometry.clouds,
-                    },
+                    indices: &geometry.clouds,
                     shader: &self.clouds,
                     blend: pipeline::Blend::Opaque,
                     cull: pipeline::Cull::Back,
@@ -423,7 +413,7 @@ impl Prepared {
         counters.vertices_culled =
             (kept - stored + geo.clouds.scene_vertex_count() - clouds.len()) as u64;
         counters.vertices_left_out = (geo.grid.vertex_count() - kept) as u64;
-        counters.triangles_enclosed = geo.cloud_faces.as_ref().map_or(0, |f| f.enclosed) as u64;
+        counters.triangles_enclosed = geo.clouds.faces.as_ref().map_or(0, |f| f.enclosed) as u64;
         counters.vertices_shaded = (stored + clouds.len() + bolt.len()) as u64;
         let shading = Shading::new(scene, &geo.camera);
         Prepared {

@@ -223,6 +223,7 @@ fn spheres(list: &[(glam::Vec3, f32)]) -> stormsea::geometry::CloudMesh {
             .collect(),
         unit: UvSphere::new(c.rings, c.segments),
         culled: 0,
+        faces: None,
     }
 }
 
@@ -266,13 +267,18 @@ fn enclosed_cloud_triangles_lie_inside_another_sphere() {
     assert_eq!(by_sphere(1), 0, "A lies wholly inside B");
     assert!(c > per / 4 && c < per * 3 / 4, "C keeps {c} of {per}");
     assert_eq!(faces.enclosed, 3 * per - b - c);
-    // The mesh's own triangles, numbered as there; the live runs are the kept ones, in
-    // order, from any start to any end.
-    assert_eq!(faces.triangle_count(), 3 * per);
-    for t in 0..faces.triangle_count() {
-        assert_eq!(faces.triangle(t), m.triangle(t));
-    }
+    // Given to the mesh, its triangles stay as they were and its live runs are the kept
+    // ones, in order, from any start to any end.
     use stormsea::pipeline::Indices;
+    let mut drawn = m.clone();
+    drawn.faces = Some(faces.clone());
+    assert_eq!(Indices::triangle_count(&drawn), 3 * per);
+    for t in 0..3 * per {
+        assert_eq!(Indices::triangle(&drawn, t), m.triangle(t));
+    }
+    let mut all = Vec::new();
+    m.live_runs(0, 3 * per, &mut |a, b| all.push((a, b)));
+    assert_eq!(all, [(0, 3 * per)], "without faces, one run");
     for (start, end) in [
         (0, 3 * per),
         (0, 1),
@@ -281,7 +287,7 @@ fn enclosed_cloud_triangles_lie_inside_another_sphere() {
         (64, 128),
     ] {
         let mut runs = Vec::new();
-        faces.live_runs(start, end, &mut |a, b| runs.push((a, b)));
+        drawn.live_runs(start, end, &mut |a, b| runs.push((a, b)));
         let listed: Vec<usize> = runs.iter().flat_map(|&(a, b)| a..b).collect();
         let want: Vec<usize> = (start..end).filter(|&t| faces.keeps(t)).collect();
         assert_eq!(listed, want, "{start}..{end}");

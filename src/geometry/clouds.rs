@@ -129,6 +129,10 @@ pub struct CloudMesh {
     /// Spheres dropped because they lie wholly outside the view (their triangles could not
     /// cover a sample, so dropping them changes nothing but the work).
     pub culled: usize,
+    /// The triangles a draw of the mesh needs, where some are left out
+    /// ([`CloudMesh::unenclosed_faces`]); `None`: all of them. Only the draw's live runs
+    /// read it: the mesh's triangles and their numbers stay as they are.
+    pub faces: Option<CloudFaces>,
 }
 
 impl CloudMesh {
@@ -164,6 +168,7 @@ impl CloudMesh {
             culled: total - spheres.len(),
             spheres,
             unit: UvSphere::new(c.rings, c.segments),
+            faces: None,
         }
     }
 
@@ -250,7 +255,7 @@ impl CloudMesh {
         let coord = |f: fn(&Vec3) -> f32| unit.points.iter().map(f).collect::<Vec<f32>>();
         let (xs, ys, zs) = (coord(|p| p.x), coord(|p| p.y), coord(|p| p.z));
         // Per sphere, a bit per triangle it keeps.
-        let keep: Vec<Vec<u64>> = self
+        let by_sphere: Vec<Vec<u64>> = self
             .spheres
             .par_iter()
             .map(|s| {
@@ -324,16 +329,17 @@ impl CloudMesh {
                 words_out
             })
             .collect();
-        // One bit per mesh triangle, set where it is kept.
+        // One bit per mesh triangle, set where it is kept: each sphere's words shifted to
+        // its first triangle's bit.
         let total = self.triangle_count();
         let mut kept = vec![0u64; total.div_ceil(64)];
-        for (a, w) in keep.iter().enumerate() {
+        for (a, w) in by_sphere.iter().enumerate() {
             for (i, &word) in w.iter().enumerate() {
-                let mut bits = word;
-                while bits != 0 {
-                    let t = a * per_t + i * 64 + bits.trailing_zeros() as usize;
-                    kept[t / 64] |= 1 << (t % 64);
-                    bits &= bits - 1;
+                let at = a * per_t + i * 64;
+                let (k, shift) = (at / 64, at % 64);
+                kept[k] |= word << shift;
+                if shift != 0 && k + 1 < kept.len() {
+                    kept[k + 1] |= word >> (64 - shift);
                 }
             }
         }
@@ -341,44 +347,25 @@ impl CloudMesh {
         CloudFaces {
             enclosed: total - count,
             kept,
-            total,
-            topology: unit.triangles.clone(),
-            points: unit.points.len() as u32,
         }
     }
 }
 
-/// A [`CloudMesh`]'s triangles, numbered as in the mesh, with the ones a draw needs marked:
-/// its [`Indices::live_runs`](crate::pipeline::Indices::live_runs) are the runs of marked
-/// triangles, so the rasterizer counts the rest culled without fetching them.
+/// Which of a [`CloudMesh`]'s triangles its opaque draw needs, a bit per mesh triangle; the
+/// mesh's [`Indices::live_runs`](crate::pipeline::Indices::live_runs) are then the runs of
+/// kept triangles, so the rasterizer counts the rest culled without fetching them.
 #[derive(Clone, Debug, Default)]
 pub struct CloudFaces {
     /// A bit per mesh triangle, set where it is kept.
     kept: Vec<u64>,
-    total: usize,
-    topology: Vec<[u32; 3]>,
-    points: u32,
     /// Mesh triangles left out as hidden inside another sphere.
     pub enclosed: usize,
 }
 
 impl CloudFaces {
-    /// The mesh's triangle count (kept or not).
-    pub fn triangle_count(&self) -> usize {
-        self.total
-    }
-
     /// Whether mesh triangle `t` is kept.
     pub fn keeps(&self, t: usize) -> bool {
         self.kept[t / 64] >> (t % 64) & 1 != 0
-    }
-
-    #[inline]
-    pub fn triangle(&self, t: usize) -> [u32; 3] {
-        let per_t = self.topology.len();
-        let base = (t / per_t) as u32 * self.points;
-        let k = self.topology[t % per_t];
-        [k[0] + base, k[1] + base, k[2] + base]
     }
 
     /// The first triangle from `t` (up to `end`) whose bit is `set`.

@@ -39,16 +39,11 @@ impl crate::pipeline::Indices for CloudMesh {
     fn triangle(&self, t: usize) -> [u32; 3] {
         CloudMesh::triangle(self, t)
     }
-}
-
-impl crate::pipeline::Indices for CloudFaces {
-    fn triangle_count(&self) -> usize {
-        CloudFaces::triangle_count(self)
-    }
-    fn triangle(&self, t: usize) -> [u32; 3] {
-        CloudFaces::triangle(self, t)
-    }
     fn live_runs(&self, start: usize, end: usize, each: &mut dyn FnMut(usize, usize)) {
-        CloudFaces::kept_runs(self, start, end, each)
+        match &self.faces {
+            Some(f) => f.kept_runs(start, end, each),
+            None if start < end => each(start, end),
+            None => {}
+        }
     }
 }
