@@ -72,11 +72,16 @@ pub struct Rendered {
 }
 
 /// Whether geometry outside the view is dropped before the vertex stage. Culling is
-/// conservative, so both settings give the same image (tested); `Off` exists to show that.
+/// conservative, so every setting gives the same image (tested); `Off` exists to show that.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Culling {
+    /// What lies outside the view, and opaque clouds' triangles hidden inside other spheres
+    /// ([`CloudMesh::unenclosed_faces`]) with the vertices only they use.
     #[default]
     On,
+    /// Only what lies outside the view: for views of the whole mesh that is there (the
+    /// wireframe, the GPU backend), which draw hidden triangles too.
+    Outside,
     Off,
 }
 
@@ -102,7 +107,7 @@ impl Geometry {
         let camera = Camera::new(scene);
         let mask = BlockMask::new(scene, &camera);
         let n = scene.ocean.n;
-        let cull = culling == Culling::On;
+        let cull = culling != Culling::Off;
         let (grid, clouds) = rayon::join(
             || {
                 let rows = lod_rows(scene, &camera);
@@ -130,7 +135,8 @@ impl Geometry {
                     // Opaque: the triangles inside other spheres left out when culling.
                     CloudModel::Phong => {
                         let mut mesh = CloudMesh::build_visible(&scene.clouds, visible);
-                        mesh.faces = cull.then(|| mesh.unenclosed_faces(&camera));
+                        mesh.faces =
+                            (culling == Culling::On).then(|| mesh.unenclosed_faces(&camera));
                         mesh
                     }
                     // Blended: submitted back to front.
@@ -196,7 +202,6 @@ impl Geometry {
             normal_matrix: Mat3::from_mat4(self.camera.view),
         };
         let clouds = &self.clouds;
-        let count = clouds.vertex_count();
         let (stored, derived) = match self.cloud_model {
             CloudModel::Phong => (
                 CloudVaryings::NORMAL,
@@ -204,13 +209,21 @@ impl Geometry {
             ),
             CloudModel::Report => (CloudVaryings::COUNT, Derived::default()),
         };
-        pipeline::vertex::run(count, stored, viewport, |i, out| {
-            let (p, nrm) = clouds.vertex(i);
-            let (clip, v) = cloud_vertex(&u, p, nrm);
-            v.write(out);
-            Some(clip)
-        })
-        .with_derived(derived)
+        // A sphere per row: with faces, a sphere's vertices are the ones its kept triangles
+        // use, found walking its bits.
+        let lens = clouds.sphere_vertex_counts();
+        let shade = |_: &mut (), s: usize, out: RowOut<'_>| {
+            for (k, (p, nrm)) in clouds.sphere_vertices(s).enumerate() {
+                let (clip, v) = cloud_vertex(&u, p, nrm);
+                v.write(&mut out.var[k * stored..(k + 1) * stored]);
+                out.pos[k] = clip;
+            }
+            if let Some(vp) = out.viewport {
+                vp.project(out.pos, out.code);
+            }
+        };
+        pipeline::vertex::run_rows(&lens, stored, viewport, || (), shade, &Probe::off())
+            .with_derived(derived)
     }
 }
 
@@ -463,6 +476,11 @@ fn render_frame(
     probe: &Probe,
 ) -> Result<Rendered, Error> {
     let wire = view == View::Wireframe;
+    let culling = match culling {
+        // The wireframe draws every triangle of the visible spheres.
+        Culling::On if wire => Culling::Outside,
+        c => c,
+    };
     let mut p = Prepared::new(scene, culling, derivative_scale, !wire, probe);
     let (vertices, triangles) = p.sizes();
     let ocean_vertices_shaded = p.geometry.grid.stored_count() as u64;

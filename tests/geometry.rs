@@ -267,14 +267,45 @@ fn enclosed_cloud_triangles_lie_inside_another_sphere() {
     assert_eq!(by_sphere(1), 0, "A lies wholly inside B");
     assert!(c > per / 4 && c < per * 3 / 4, "C keeps {c} of {per}");
     assert_eq!(faces.enclosed, 3 * per - b - c);
-    // Given to the mesh, its triangles stay as they were and its live runs are the kept
-    // ones, in order, from any start to any end.
+    // Given to the mesh, its triangles keep their numbers and corners, its vertices are
+    // those the kept triangles use (in mesh order: A's are all gone), and its live runs are
+    // the kept ones, in order, from any start to any end.
     use stormsea::pipeline::Indices;
     let mut drawn = m.clone();
     drawn.faces = Some(faces.clone());
     assert_eq!(Indices::triangle_count(&drawn), 3 * per);
+    let mut used = vec![false; m.vertex_count()];
+    for t in (0..3 * per).filter(|&t| faces.keeps(t)) {
+        for k in m.triangle(t) {
+            used[k as usize] = true;
+        }
+    }
+    let numbered: Vec<usize> = (0..used.len()).filter(|&k| used[k]).collect();
+    assert_eq!(drawn.vertex_count(), numbered.len());
+    assert_eq!(faces.used_count(), numbered.len());
+    assert!(
+        numbered.len() < m.vertex_count() * 2 / 3,
+        "A's vertices and C's inner cap"
+    );
+    let per_v = m.unit.points.len();
+    assert!(numbered.iter().all(|&k| !(per_v..2 * per_v).contains(&k)));
+    for (i, &k) in numbered.iter().enumerate() {
+        assert_eq!(faces.mesh_vertex(i), k);
+        assert_eq!(faces.vertex_number(k), Some(i as u32));
+        assert_eq!(
+            drawn.vertex(i),
+            m.vertex(k),
+            "vertex {i} is mesh vertex {k}"
+        );
+    }
     for t in 0..3 * per {
-        assert_eq!(Indices::triangle(&drawn, t), m.triangle(t));
+        let (got, mesh) = (Indices::triangle(&drawn, t), m.triangle(t));
+        for (g, k) in got.into_iter().zip(mesh) {
+            match used[k as usize] {
+                true => assert_eq!(drawn.vertex(g as usize), m.vertex(k as usize)),
+                false => assert_eq!(g, u32::MAX, "triangle {t}: an unused corner"),
+            }
+        }
     }
     let mut all = Vec::new();
     m.live_runs(0, 3 * per, &mut |a, b| all.push((a, b)));

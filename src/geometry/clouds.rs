@@ -130,8 +130,10 @@ pub struct CloudMesh {
     /// cover a sample, so dropping them changes nothing but the work).
     pub culled: usize,
     /// The triangles a draw of the mesh needs, where some are left out
-    /// ([`CloudMesh::unenclosed_faces`]); `None`: all of them. Only the draw's live runs
-    /// read it: the mesh's triangles and their numbers stay as they are.
+    /// ([`CloudMesh::unenclosed_faces`]); `None`: all of them. The triangles keep their
+    /// numbers (the draw's live runs skip the others), the vertices are only those the kept
+    /// triangles use, numbered in mesh order. A view of the whole mesh (the wireframe, the
+    /// GPU backend) needs `None`.
     pub faces: Option<CloudFaces>,
 }
 
@@ -182,29 +184,90 @@ impl CloudMesh {
         (self.spheres.len() + self.culled) * self.unit.points.len()
     }
 
+    /// Vertices the mesh's draw has: all of them, or with [`CloudMesh::faces`] those that
+    /// kept triangles use.
     pub fn vertex_count(&self) -> usize {
-        self.spheres.len() * self.unit.points.len()
+        match &self.faces {
+            Some(f) => f.used_count(),
+            None => self.spheres.len() * self.unit.points.len(),
+        }
     }
 
     pub fn triangle_count(&self) -> usize {
         self.spheres.len() * self.unit.triangles.len()
     }
 
-    /// World position and normal of vertex `i`.
+    /// World position and normal of vertex `i` (of [`CloudMesh::vertex_count`]).
     #[inline]
     pub fn vertex(&self, i: usize) -> (Vec3, Vec3) {
+        let m = self.faces.as_ref().map_or(i, |f| f.mesh_vertex(i));
         let per = self.unit.points.len();
-        let s = &self.spheres[i / per];
-        let n = self.unit.points[i % per];
+        let s = &self.spheres[m / per];
+        let n = self.unit.points[m % per];
         (s.center + n * s.radius, n)
     }
 
+    /// Vertices of each sphere, in the numbering of [`CloudMesh::vertex`].
+    pub fn sphere_vertex_counts(&self) -> Vec<usize> {
+        let per = self.unit.points.len();
+        (0..self.spheres.len())
+            .map(|s| match &self.faces {
+                Some(f) => f.used_before((s + 1) * per) - f.used_before(s * per),
+                None => per,
+            })
+            .collect()
+    }
+
+    /// Sphere `s`'s vertices in the numbering of [`CloudMesh::vertex`] (they follow the
+    /// previous spheres'), in order: world position and normal.
+    pub fn sphere_vertices(&self, s: usize) -> impl Iterator<Item = (Vec3, Vec3)> + '_ {
+        let per = self.unit.points.len();
+        let points: Box<dyn Iterator<Item = usize>> = match &self.faces {
+            Some(f) => Box::new(f.used_in(s * per..(s + 1) * per).map(move |m| m - s * per)),
+            None => Box::new(0..per),
+        };
+        let sphere = &self.spheres[s];
+        points.map(move |k| {
+            let n = self.unit.points[k];
+            (sphere.center + n * sphere.radius, n)
+        })
+    }
+
+    /// Triangle `t`'s vertices. With [`CloudMesh::faces`], a left-out triangle's corners that
+    /// no kept triangle uses are `u32::MAX` (no vertex): only kept ones are drawn.
     #[inline]
     pub fn triangle(&self, t: usize) -> [u32; 3] {
         let per_t = self.unit.triangles.len();
-        let base = ((t / per_t) * self.unit.points.len()) as u32;
-        let k = self.unit.triangles[t % per_t];
-        [k[0] + base, k[1] + base, k[2] + base]
+        self.sphere_triangle(t / per_t, t % per_t)
+    }
+
+    /// Triangles `start..start + out.len()` into `out` ([`CloudMesh::triangle`], stepping
+    /// through the spheres instead of dividing for each).
+    pub fn fill_triangles(&self, start: usize, out: &mut [[u32; 3]]) {
+        let per_t = self.unit.triangles.len();
+        let (mut s, mut k) = (start / per_t, start % per_t);
+        for o in out {
+            *o = self.sphere_triangle(s, k);
+            k += 1;
+            if k == per_t {
+                (s, k) = (s + 1, 0);
+            }
+        }
+    }
+
+    /// Triangle `k` of sphere `s`.
+    #[inline(always)]
+    fn sphere_triangle(&self, s: usize, k: usize) -> [u32; 3] {
+        let base = s * self.unit.points.len();
+        let [a, b, c] = self.unit.triangles[k];
+        match &self.faces {
+            // Written out: `map` over the array was a call of its own per triangle.
+            Some(f) => {
+                let n = |v: u32| f.number_or_max(base + v as usize);
+                [n(a), n(b), n(c)]
+            }
+            None => [a, b, c].map(|v| base as u32 + v),
+        }
     }
 
     /// The triangles an opaque draw from `camera` needs: all but those lying wholly inside
@@ -244,12 +307,7 @@ impl CloudMesh {
         let widest = balls.iter().fold(0.0f32, |m, b| m.max(b.1));
         let per_t = unit.triangles.len();
         // Every triangle kept: a bit per triangle, none past the last.
-        let full: Vec<u64> = (0..per_t.div_ceil(64))
-            .map(|i| match per_t - i * 64 {
-                k if k >= 64 => !0,
-                k => (1u64 << k) - 1,
-            })
-            .collect();
+        let full = ones(per_t);
         let north_to_south = unit.points.windows(2).all(|w| w[0].y >= w[1].y);
         // The unit points by coordinate, for the vertex tests' lanes.
         let coord = |f: fn(&Vec3) -> f32| unit.points.iter().map(f).collect::<Vec<f32>>();
@@ -329,35 +387,94 @@ impl CloudMesh {
                 words_out
             })
             .collect();
-        // One bit per mesh triangle, set where it is kept: each sphere's words shifted to
-        // its first triangle's bit.
-        let total = self.triangle_count();
-        let mut kept = vec![0u64; total.div_ceil(64)];
-        for (a, w) in by_sphere.iter().enumerate() {
-            for (i, &word) in w.iter().enumerate() {
-                let at = a * per_t + i * 64;
-                let (k, shift) = (at / 64, at % 64);
-                kept[k] |= word << shift;
-                if shift != 0 && k + 1 < kept.len() {
-                    kept[k + 1] |= word >> (64 - shift);
+        // One bit per mesh triangle, set where it is kept, and one per mesh vertex, set where
+        // a kept triangle uses it: each sphere's words placed at its first triangle's and
+        // vertex's bit.
+        let kept = place_bits(by_sphere.iter().map(|w| &w[..]), per_t);
+        let per_v = unit.points.len();
+        let every = ones(per_v);
+        let used: Vec<Vec<u64>> = by_sphere
+            .par_iter()
+            .map(|words| {
+                // Most spheres keep all their triangles or none.
+                if *words == full {
+                    return every.clone();
                 }
-            }
+                let mut used = vec![0u64; every.len()];
+                for (i, &word) in words.iter().enumerate() {
+                    let mut w = word;
+                    while w != 0 {
+                        let t = i * 64 + w.trailing_zeros() as usize;
+                        w &= w - 1;
+                        for &v in &unit.triangles[t] {
+                            used[v as usize / 64] |= 1 << (v % 64);
+                        }
+                    }
+                }
+                used
+            })
+            .collect();
+        let used = place_bits(used.iter().map(|w| &w[..]), per_v);
+        let mut before = Vec::with_capacity(used.len());
+        let mut acc = 0u32;
+        for w in &used {
+            before.push(acc);
+            acc += w.count_ones();
         }
         let count: usize = kept.iter().map(|w| w.count_ones() as usize).sum();
         CloudFaces {
-            enclosed: total - count,
+            enclosed: self.triangle_count() - count,
             kept,
+            used,
+            before,
+            used_count: acc as usize,
         }
     }
 }
 
+/// A set of `bits` bits, all set (and no spare bit of its last word).
+fn ones(bits: usize) -> Vec<u64> {
+    (0..bits.div_ceil(64))
+        .map(|i| match bits - i * 64 {
+            k if k >= 64 => !0,
+            k => (1u64 << k) - 1,
+        })
+        .collect()
+}
+
+/// Bit sets of `per` bits each (in words, the last one's spare bits clear), one after
+/// another in one set.
+fn place_bits<'a>(sets: impl ExactSizeIterator<Item = &'a [u64]>, per: usize) -> Vec<u64> {
+    let mut out = vec![0u64; (sets.len() * per).div_ceil(64)];
+    for (a, w) in sets.enumerate() {
+        for (i, &word) in w.iter().enumerate() {
+            let at = a * per + i * 64;
+            let (k, shift) = (at / 64, at % 64);
+            out[k] |= word << shift;
+            if shift != 0 && k + 1 < out.len() {
+                out[k + 1] |= word >> (64 - shift);
+            }
+        }
+    }
+    out
+}
+
 /// Which of a [`CloudMesh`]'s triangles its opaque draw needs, a bit per mesh triangle; the
 /// mesh's [`Indices::live_runs`](crate::pipeline::Indices::live_runs) are then the runs of
-/// kept triangles, so the rasterizer counts the rest culled without fetching them.
+/// kept triangles, so the rasterizer counts the rest culled without fetching them. The
+/// vertices no kept triangle uses are left out too: a mesh with faces numbers only the used
+/// ones ([`CloudMesh::vertex`]), in mesh order.
 #[derive(Clone, Debug, Default)]
 pub struct CloudFaces {
     /// A bit per mesh triangle, set where it is kept.
     kept: Vec<u64>,
+    /// A bit per mesh vertex (each sphere's unit points in turn), set where a kept triangle
+    /// uses it.
+    used: Vec<u64>,
+    /// Per word of `used`, the set bits of the words before it: a used vertex's number.
+    before: Vec<u32>,
+    /// Vertices used.
+    used_count: usize,
     /// Mesh triangles left out as hidden inside another sphere.
     pub enclosed: usize,
 }
@@ -366,6 +483,77 @@ impl CloudFaces {
     /// Whether mesh triangle `t` is kept.
     pub fn keeps(&self, t: usize) -> bool {
         self.kept[t / 64] >> (t % 64) & 1 != 0
+    }
+
+    /// Vertices the kept triangles use.
+    pub fn used_count(&self) -> usize {
+        self.used_count
+    }
+
+    /// The number of mesh vertex `m` among the used ones, if a kept triangle uses it.
+    #[inline]
+    pub fn vertex_number(&self, m: usize) -> Option<u32> {
+        Some(self.number_or_max(m)).filter(|&n| n != u32::MAX)
+    }
+
+    /// [`CloudFaces::vertex_number`], `u32::MAX` for an unused vertex (without a branch:
+    /// the draw's index fetches take it).
+    #[inline(always)]
+    fn number_or_max(&self, m: usize) -> u32 {
+        let (w, bit) = (m / 64, m % 64);
+        let word = self.used[w];
+        let n = self.before[w] + (word & ((1u64 << bit) - 1)).count_ones();
+        if word >> bit & 1 != 0 {
+            n
+        } else {
+            u32::MAX
+        }
+    }
+
+    /// Used vertices among mesh vertices `0..m`.
+    #[inline]
+    fn used_before(&self, m: usize) -> usize {
+        match self.used.get(m / 64) {
+            Some(&word) => {
+                let below = word & ((1u64 << (m % 64)) - 1);
+                (self.before[m / 64] + below.count_ones()) as usize
+            }
+            None => self.used_count,
+        }
+    }
+
+    /// The used mesh vertices in `range`, in order.
+    fn used_in(&self, range: std::ops::Range<usize>) -> impl Iterator<Item = usize> + '_ {
+        let words = range.start / 64..range.end.div_ceil(64);
+        words.flat_map(move |w| {
+            let (lo, hi) = (w * 64, w * 64 + 64);
+            let mut word = self.used[w];
+            if range.start > lo {
+                word &= !0u64 << (range.start - lo);
+            }
+            if range.end < hi {
+                word &= (1u64 << (range.end - lo)) - 1;
+            }
+            std::iter::from_fn(move || {
+                (word != 0).then(|| {
+                    let b = word.trailing_zeros() as usize;
+                    word &= word - 1;
+                    lo + b
+                })
+            })
+        })
+    }
+
+    /// The mesh vertex that is used vertex `i` (below [`CloudFaces::used_count`]); for
+    /// random access (the vertex stage walks [`CloudMesh::sphere_vertices`]).
+    #[inline]
+    pub fn mesh_vertex(&self, i: usize) -> usize {
+        let w = self.before.partition_point(|&b| b as usize <= i) - 1;
+        let mut word = self.used[w];
+        for _ in 0..i - self.before[w] as usize {
+            word &= word - 1;
+        }
+        w * 64 + word.trailing_zeros() as usize
     }
 
     /// The first triangle from `t` (up to `end`) whose bit is `set`.

@@ -39,6 +39,9 @@ impl crate::pipeline::Indices for CloudMesh {
     fn triangle(&self, t: usize) -> [u32; 3] {
         CloudMesh::triangle(self, t)
     }
+    fn fill(&self, start: usize, out: &mut [[u32; 3]]) {
+        CloudMesh::fill_triangles(self, start, out)
+    }
     fn live_runs(&self, start: usize, end: usize, each: &mut dyn FnMut(usize, usize)) {
         match &self.faces {
             Some(f) => f.kept_runs(start, end, each),

@@ -10,7 +10,7 @@
 
 use crate::geometry::ocean::OceanGrid;
 use crate::pipeline::Indices;
-use crate::render::Geometry;
+use crate::render::{Culling, Geometry};
 use crate::scene::{CloudModel, FoamModel, Scene, ShadingModel};
 use crate::shaders::background::BackgroundUniforms;
 use crate::shaders::cloud::CloudFragmentUniforms;
@@ -172,7 +172,8 @@ pub fn render(scene: &Scene) -> Result<GpuFrame, Error> {
     }
     let mut times = Vec::new();
     let t = Instant::now();
-    let geo = Geometry::build(scene);
+    // The GPU draws the whole mesh: the enclosure test assumes this crate's depth test.
+    let geo = Geometry::build_with(scene, Culling::Outside);
     let (ocean_pos, ocean_idx) = ocean_buffers(&geo.grid);
     let clouds = &geo.clouds;
     let mut cloud_vtx = Vec::with_capacity(clouds.vertex_count() * 6);
