@@ -75,6 +75,19 @@ pub fn has_avx2() -> bool {
     false
 }
 
+/// Whether code that counts bits may take a build with the POPCNT instruction (one
+/// instruction where the baseline's `count_ones` is some fifteen): as [`has_avx2`], and the
+/// CPU has POPCNT (every AVX2 CPU does; checked once).
+pub fn has_popcnt() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static POPCNT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        has_avx2() && *POPCNT.get_or_init(|| std::is_x86_feature_detected!("popcnt"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
 /// `simd_kernel!(fn name(args) => kernel)` defines `fn name(args)`, which runs
 /// `kernel::<F8Avx>(args)` compiled for AVX2 where [`has_avx2`], and `kernel::<F8>(args)`
 /// otherwise. `kernel` must be `#[inline(always)]` and generic over its [`Lane`] type, so

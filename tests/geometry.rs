@@ -307,6 +307,14 @@ fn enclosed_cloud_triangles_lie_inside_another_sphere() {
             }
         }
     }
+    // Batches (the rasterizer's fetch) from any start hold what triangle gives one by one.
+    for (start, len) in [(0, 3 * per), (1, 5), (per - 2, 4), (2 * per - 1, per + 1)] {
+        let mut batch = vec![[0u32; 3]; len];
+        Indices::fill(&drawn, start, &mut batch);
+        for (k, tri) in batch.iter().enumerate() {
+            assert_eq!(*tri, Indices::triangle(&drawn, start + k), "{start} + {k}");
+        }
+    }
     let mut all = Vec::new();
     m.live_runs(0, 3 * per, &mut |a, b| all.push((a, b)));
     assert_eq!(all, [(0, 3 * per)], "without faces, one run");

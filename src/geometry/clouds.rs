@@ -238,12 +238,42 @@ impl CloudMesh {
     #[inline]
     pub fn triangle(&self, t: usize) -> [u32; 3] {
         let per_t = self.unit.triangles.len();
-        self.sphere_triangle(t / per_t, t % per_t)
+        let (s, k) = (t / per_t, t % per_t);
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "popcnt")]
+            fn popcnt(mesh: &CloudMesh, s: usize, k: usize) -> [u32; 3] {
+                mesh.sphere_triangle(s, k)
+            }
+            if self.faces.as_ref().is_some_and(|f| f.popcnt) {
+                // SAFETY: the CPU has POPCNT (`CloudFaces::popcnt`).
+                return unsafe { popcnt(self, s, k) };
+            }
+        }
+        self.sphere_triangle(s, k)
     }
 
     /// Triangles `start..start + out.len()` into `out` ([`CloudMesh::triangle`], stepping
-    /// through the spheres instead of dividing for each).
+    /// through the spheres instead of dividing for each). With faces, each corner's number
+    /// counts bits: where the CPU has POPCNT that is one instruction.
     pub fn fill_triangles(&self, start: usize, out: &mut [[u32; 3]]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "popcnt")]
+            fn popcnt(mesh: &CloudMesh, start: usize, out: &mut [[u32; 3]]) {
+                mesh.fill_in_order(start, out)
+            }
+            if self.faces.as_ref().is_some_and(|f| f.popcnt) {
+                // SAFETY: the CPU has POPCNT (`CloudFaces::popcnt`).
+                unsafe { popcnt(self, start, out) };
+                return;
+            }
+        }
+        self.fill_in_order(start, out)
+    }
+
+    #[inline(always)]
+    fn fill_in_order(&self, start: usize, out: &mut [[u32; 3]]) {
         let per_t = self.unit.triangles.len();
         let (mut s, mut k) = (start / per_t, start % per_t);
         for o in out {
@@ -428,6 +458,7 @@ impl CloudMesh {
             used,
             before,
             used_count: acc as usize,
+            popcnt: crate::lane::has_popcnt(),
         }
     }
 }
@@ -475,6 +506,10 @@ pub struct CloudFaces {
     before: Vec<u32>,
     /// Vertices used.
     used_count: usize,
+    /// Whether the CPU has POPCNT, which the vertex numbers count bits with
+    /// ([`has_popcnt`](crate::lane::has_popcnt) when the faces were made).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    popcnt: bool,
     /// Mesh triangles left out as hidden inside another sphere.
     pub enclosed: usize,
 }
