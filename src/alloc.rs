@@ -33,6 +33,17 @@ pub fn configure() {
     }
 }
 
+/// Hands the free memory of glibc's heap back to the kernel, which it otherwise keeps below
+/// the trim threshold [`configure`] raises (and in the middle of the heap): for a frame
+/// that frees a few MB just before it takes more. A no-op elsewhere.
+pub fn trim() {
+    #[cfg(all(target_os = "linux", target_arch = "x86_64", target_env = "gnu"))]
+    // SAFETY: malloc_trim only returns free pages of glibc's heap; nothing refers to them.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}
+
 #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
 mod map {
     /// The huge page size of x86-64 (and the alignment of every mapped block).

@@ -488,9 +488,21 @@ fn render_frame(
     let image = if wire {
         timed(&mut times, "wireframe", || wireframe_view(&p))
     } else {
+        let (r, opaque) = {
+            let draws = p.draws(&p.shading);
+            let r = pipeline::raster_frame(&draws, p.target, &mut counters, &mut times, probe);
+            (r, pipeline::all_opaque(&draws))
+        };
+        // The outcodes' memory back before shading takes the colours' (peak RSS).
+        if opaque {
+            for vb in [&mut p.ocean, &mut p.clouds, &mut p.bolt] {
+                vb.release_codes();
+            }
+            crate::alloc::trim();
+        }
         let draws = p.draws(&p.shading);
         let bgf = |x: u32, y: u32| p.background(x, y);
-        pipeline::draw_frame_probed(&draws, &bgf, p.target, &mut counters, &mut times, probe)
+        pipeline::finish_frame(&draws, r, &bgf, p.target, &mut counters, &mut times, probe)
     };
     Ok(Rendered {
         image,

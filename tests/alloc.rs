@@ -115,3 +115,27 @@ fn vectors_and_a_frame_work_with_it_installed() {
     assert_eq!(a.image.data, b.image.data);
     assert!(a.image.data.iter().any(|&b| b != 0));
 }
+
+#[test]
+fn trimming_the_heap_keeps_live_blocks() {
+    // Blocks below the threshold come from glibc's heap; one freed in the middle of them,
+    // then the heap trimmed (its free pages handed back), the others keep their contents and
+    // new blocks work.
+    stormsea::alloc::configure();
+    let sizes = [1 << 20, 3 << 20, 64 << 10, 2 << 20];
+    let mut live: Vec<Vec<u8>> = sizes.iter().map(|&n| vec![0u8; n]).collect();
+    for (k, v) in live.iter_mut().enumerate() {
+        fill(v.as_mut_ptr(), v.len(), k as u8);
+    }
+    let freed = live.remove(1);
+    drop(freed);
+    stormsea::alloc::trim();
+    let seeds = [0u8, 2, 3];
+    for (v, &seed) in live.iter().zip(&seeds) {
+        assert!(holds(v.as_ptr(), v.len(), seed), "a live block changed");
+    }
+    let mut again = vec![0u8; 3 << 20];
+    assert!(again.iter().all(|&b| b == 0));
+    fill(again.as_mut_ptr(), again.len(), 9);
+    assert!(holds(again.as_ptr(), again.len(), 9));
+}

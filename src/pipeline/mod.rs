@@ -181,9 +181,29 @@ pub fn draw_frame_probed(
     probe: &Probe,
 ) -> Image {
     let r = raster_frame(draws, target, counters, times, probe);
+    finish_frame(draws, r, background, target, counters, times, probe)
+}
+
+/// Whether every draw is opaque. Such a frame rasterizes nothing after [`raster_frame`], so
+/// [`finish_frame`] needs no outcodes ([`VertexBuffer::release_codes`]).
+pub fn all_opaque(draws: &[Draw<'_>]) -> bool {
+    draws.iter().all(|d| d.blend == Blend::Opaque)
+}
+
+/// The rest of [`draw_frame_probed`] after [`raster_frame`]: shade, blend, resolve. A caller
+/// that runs the two itself may free what only rasterization needed in between.
+pub fn finish_frame(
+    draws: &[Draw<'_>],
+    r: Rasterized,
+    background: Background<'_>,
+    target: Target,
+    counters: &mut Counters,
+    times: &mut StageTimes,
+    probe: &Probe,
+) -> Image {
     // Without blended draws nothing needs the samples after shading, which then resolves
     // each pixel as it goes (no per-sample colour buffer, no separate pass).
-    let store = if draws.iter().all(|d| d.blend == Blend::Opaque) {
+    let store = if all_opaque(draws) {
         Store::Resolved
     } else {
         Store::Samples
