@@ -10,6 +10,8 @@ use std::time::{Duration, Instant};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Counters {
     pub vertices_shaded: u64,
+    /// Vertices not shaded: outside the view, or used only by opaque cloud triangles left
+    /// out inside other spheres.
     pub vertices_culled: u64,
     /// Grid vertices in the rows level of detail left out (`ocean.lod`; 0 without it).
     #[serde(default)]
