@@ -88,6 +88,16 @@ pub fn has_popcnt() -> bool {
     false
 }
 
+/// Runs `f` (inlined here) built with the POPCNT instruction.
+///
+/// # Safety
+/// The CPU must have POPCNT ([`has_popcnt`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "popcnt")]
+pub fn with_popcnt<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
 /// `simd_kernel!(fn name(args) => kernel)` defines `fn name(args)`, which runs
 /// `kernel::<F8Avx>(args)` compiled for AVX2 where [`has_avx2`], and `kernel::<F8>(args)`
 /// otherwise. `kernel` must be `#[inline(always)]` and generic over its [`Lane`] type, so

@@ -238,38 +238,14 @@ impl CloudMesh {
     #[inline]
     pub fn triangle(&self, t: usize) -> [u32; 3] {
         let per_t = self.unit.triangles.len();
-        let (s, k) = (t / per_t, t % per_t);
-        #[cfg(target_arch = "x86_64")]
-        {
-            #[target_feature(enable = "popcnt")]
-            fn popcnt(mesh: &CloudMesh, s: usize, k: usize) -> [u32; 3] {
-                mesh.sphere_triangle(s, k)
-            }
-            if self.faces.as_ref().is_some_and(|f| f.popcnt) {
-                // SAFETY: the CPU has POPCNT (`CloudFaces::popcnt`).
-                return unsafe { popcnt(self, s, k) };
-            }
-        }
-        self.sphere_triangle(s, k)
+        self.counting(|| self.sphere_triangle(t / per_t, t % per_t))
     }
 
     /// Triangles `start..start + out.len()` into `out` ([`CloudMesh::triangle`], stepping
     /// through the spheres instead of dividing for each). With faces, each corner's number
     /// counts bits: where the CPU has POPCNT that is one instruction.
     pub fn fill_triangles(&self, start: usize, out: &mut [[u32; 3]]) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            #[target_feature(enable = "popcnt")]
-            fn popcnt(mesh: &CloudMesh, start: usize, out: &mut [[u32; 3]]) {
-                mesh.fill_in_order(start, out)
-            }
-            if self.faces.as_ref().is_some_and(|f| f.popcnt) {
-                // SAFETY: the CPU has POPCNT (`CloudFaces::popcnt`).
-                unsafe { popcnt(self, start, out) };
-                return;
-            }
-        }
-        self.fill_in_order(start, out)
+        self.counting(|| self.fill_in_order(start, out))
     }
 
     #[inline(always)]
@@ -283,6 +259,18 @@ impl CloudMesh {
                 (s, k) = (s + 1, 0);
             }
         }
+    }
+
+    /// Runs `f` built with POPCNT where the faces found the CPU has it (`f` must only call
+    /// `#[inline(always)]` code for that to reach it).
+    #[inline(always)]
+    fn counting<R>(&self, f: impl FnOnce() -> R) -> R {
+        #[cfg(target_arch = "x86_64")]
+        if self.faces.as_ref().is_some_and(|faces| faces.popcnt) {
+            // SAFETY: the CPU has POPCNT (`CloudFaces::popcnt`).
+            return unsafe { crate::lane::with_popcnt(f) };
+        }
+        f()
     }
 
     /// Triangle `k` of sphere `s`.

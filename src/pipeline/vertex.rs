@@ -260,8 +260,6 @@ impl VertexBuffer {
         }
     }
 
-    /// Vertex `i`'s stored varyings.
-    #[inline]
     /// Frees the outcodes, which only rasterization reads: for a frame that has been
     /// rasterized and will rasterize nothing again ([`all_opaque`](super::all_opaque)
     /// draws; shading reads positions and varyings alone). 2.4 MB for the 1080p ocean.
@@ -269,6 +267,8 @@ impl VertexBuffer {
         self.code = Vec::new();
     }
 
+    /// Vertex `i`'s stored varyings.
+    #[inline]
     pub fn varyings(&self, i: usize) -> &[f32] {
         &self.varyings[i * self.stride..(i + 1) * self.stride]
     }
